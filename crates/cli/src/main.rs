@@ -10,6 +10,7 @@ mod replay_cmd;
 mod run_cmd;
 mod sweep_cmd;
 
+use ballplate_lab::overrides::Override;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -40,6 +41,10 @@ enum Command {
     /// Run one scene on the twin.
     Run {
         scene: PathBuf,
+        /// Replace one scene key before validation, as if the scene file said so
+        /// (`--set plant.ball.rolling_resistance=0.002`); repeatable.
+        #[arg(long = "set", value_name = "KEY=VALUE", value_parser = ballplate_lab::overrides::parse)]
+        overrides: Vec<Override>,
         #[arg(long, value_name = "FILE")]
         rrd: Option<PathBuf>,
         #[arg(long, value_name = "FILE")]
@@ -65,9 +70,19 @@ enum Command {
         /// Parallel runs (default: the number of cores).
         #[arg(long)]
         jobs: Option<usize>,
+        /// Replace one key in every paper scene (the shared plant, filters, metrics), e.g.
+        /// `--set plant.servo.lag_s=0.05`; repeatable. Controller keys are refused: each
+        /// figure keeps its own controller.
+        #[arg(long = "set", value_name = "KEY=VALUE", value_parser = ballplate_lab::overrides::parse)]
+        overrides: Vec<Override>,
     },
     /// Validate a scene file.
-    Check { scene: PathBuf },
+    Check {
+        scene: PathBuf,
+        /// Replace one scene key before validation; repeatable.
+        #[arg(long = "set", value_name = "KEY=VALUE", value_parser = ballplate_lab::overrides::parse)]
+        overrides: Vec<Override>,
+    },
     /// Run a grid of scene variants and seeds; one summary row per run.
     Sweep {
         sweep: PathBuf,
@@ -144,19 +159,29 @@ fn main() -> ExitCode {
         } => design_cmd::run(&target, json, emit_rust.as_deref()),
         Command::Run {
             scene,
+            overrides,
             rrd,
             csv,
             seed,
             json,
             pil,
-        } => run_cmd::run(&scene, rrd.as_deref(), csv.as_deref(), seed, json, pil),
+        } => run_cmd::run(
+            &scene,
+            &overrides,
+            rrd.as_deref(),
+            csv.as_deref(),
+            seed,
+            json,
+            pil,
+        ),
         Command::Replay {
             out,
             json,
             scenes,
             jobs,
-        } => replay_cmd::run(&out, json, scenes.as_deref(), jobs),
-        Command::Check { scene } => run_cmd::check(&scene),
+            overrides,
+        } => replay_cmd::run(&out, json, scenes.as_deref(), jobs, &overrides),
+        Command::Check { scene, overrides } => run_cmd::check(&scene, &overrides),
         Command::Sweep {
             sweep,
             out,

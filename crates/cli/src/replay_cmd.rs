@@ -1,11 +1,14 @@
-//! `ballplate replay [--out DIR] [--json]`: every paper figure scene on the twin, Tables 3
-//! and 4 side by side with the paper, and a verdict per figure.
+//! `ballplate replay [--out DIR] [--json] [--set KEY=VALUE]...`: every paper figure scene on
+//! the twin, Tables 3 and 4 side by side with the paper, and a verdict per figure. `--set`
+//! replays the paper on a variant of the shared lab (another rolling resistance, servo, panel
+//! or metric band), the same change in every scene.
 
 use crate::Failure;
 use crate::paper::{self, PaperRow};
 use crate::parallel;
 use crate::run_cmd::{run_json, write_outputs};
 use ballplate_lab::metrics::Metrics;
+use ballplate_lab::overrides::{Override, load_scene, parse_scene};
 use ballplate_lab::verdict::{Verdict, verdicts};
 use ballplate_lab::{RunResult, Scene};
 use serde_json::json;
@@ -16,8 +19,17 @@ pub fn run(
     json: bool,
     scenes_dir: Option<&Path>,
     jobs: Option<usize>,
+    overrides: &[Override],
 ) -> Result<(), Failure> {
-    let scenes = load_scenes(scenes_dir)?;
+    if let Some(o) = overrides
+        .iter()
+        .find(|o| o.key == "controller" || o.key.starts_with("controller."))
+    {
+        return Err(Failure::input(format!(
+            "--set {o}: replay runs each figure with its own controller; change controllers with `ballplate run`"
+        )));
+    }
+    let scenes = load_scenes(scenes_dir, overrides)?;
     std::fs::create_dir_all(out).map_err(|e| {
         Failure::input(format!(
             "{}: cannot create the output folder: {e}",
@@ -72,13 +84,20 @@ fn run_one(stem: &str, scene: &Scene, out: &Path) -> Result<RunResult, Failure> 
 }
 
 /// The paper scenes, from `dir` or the built-in copies, in figure order.
-fn load_scenes(dir: Option<&Path>) -> Result<Vec<(String, Scene)>, Failure> {
+fn load_scenes(
+    dir: Option<&Path>,
+    overrides: &[Override],
+) -> Result<Vec<(String, Scene)>, Failure> {
     paper::SCENES
         .iter()
         .map(|(stem, text)| {
             let scene = match dir {
-                Some(d) => Scene::load(&d.join(format!("{stem}.toml"))),
-                None => Scene::parse(text, &PathBuf::from(format!("scenes/paper/{stem}.toml"))),
+                Some(d) => load_scene(&d.join(format!("{stem}.toml")), overrides),
+                None => parse_scene(
+                    text,
+                    &PathBuf::from(format!("scenes/paper/{stem}.toml")),
+                    overrides,
+                ),
             }
             .map_err(|e| Failure::input(e.0))?;
             Ok((stem.to_string(), scene))

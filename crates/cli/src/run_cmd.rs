@@ -1,14 +1,15 @@
-//! `ballplate run <scene.toml> [--rrd FILE] [--csv FILE] [--seed N] [--json] [--pil]` and
-//! `ballplate check <scene.toml>`.
+//! `ballplate run <scene.toml> [--set KEY=VALUE]... [--rrd FILE] [--csv FILE] [--seed N]
+//! [--json] [--pil]` and `ballplate check <scene.toml> [--set KEY=VALUE]...`.
 
 use crate::Failure;
+use ballplate_lab::overrides::{Override, load_scene};
 use ballplate_lab::{Backend, RunResult, Scene};
 use ballplate_record::{Geometry, RunMeta, write_csv, write_rrd};
 use serde_json::{Value, json};
 use std::path::Path;
 
-pub fn check(path: &Path) -> Result<(), Failure> {
-    let scene = Scene::load(path).map_err(|e| Failure::input(e.0))?;
+pub fn check(path: &Path, overrides: &[Override]) -> Result<(), Failure> {
+    let scene = load_scene(path, overrides).map_err(|e| Failure::input(e.0))?;
     // A scene is only good if its controller can be designed too.
     ballplate_lab::controller::plan(&scene)
         .map_err(|e| Failure::input(format!("{}: {e}", path.display())))?;
@@ -23,13 +24,14 @@ pub fn check(path: &Path) -> Result<(), Failure> {
 
 pub fn run(
     path: &Path,
+    overrides: &[Override],
     rrd: Option<&Path>,
     csv: Option<&Path>,
     seed: Option<u64>,
     json: bool,
     pil: bool,
 ) -> Result<(), Failure> {
-    let scene = Scene::load(path).map_err(|e| Failure::input(e.0))?;
+    let scene = load_scene(path, overrides).map_err(|e| Failure::input(e.0))?;
     let result = if pil {
         let elf = ballplate_lab::pil::default_elf();
         ballplate_lab::run_on(&scene, seed, Backend::Pil { elf: &elf })

@@ -57,7 +57,7 @@ pub fn run(
     for k in &keys {
         let _ = write!(csv, ",{k}");
     }
-    csv.push_str(",seed,end,ise_x,ise_y,settling_x_avg_s,settling_y_avg_s,overshoot_x_pct,overshoot_y_pct,stalls,stalled_s,panel_dropouts\n");
+    csv.push_str(",seed,end,ise_x,ise_y,settling_x_avg_s,settling_y_avg_s,overshoot_x_pct,overshoot_y_pct,steady_error_x_mm,steady_error_y_mm,stalls,stalled_s,panel_dropouts\n");
     let opt = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
     for (p, r) in &rows {
         let m = &r.metrics;
@@ -67,7 +67,7 @@ pub fn run(
         }
         let _ = writeln!(
             csv,
-            ",{},{},{},{},{},{},{},{},{},{},{}",
+            ",{},{},{},{},{},{},{},{},{},{},{},{},{}",
             p.seed,
             r.end.as_str(),
             m.ise.x,
@@ -76,6 +76,8 @@ pub fn run(
             opt(m.settling_s.y.map(|s| s.avg)),
             m.overshoot_pct.x,
             m.overshoot_pct.y,
+            m.steady_error_mm.x,
+            m.steady_error_mm.y,
             m.stalls,
             m.stalled_s,
             m.panel_dropouts

@@ -375,3 +375,76 @@ fn sweep_runs_the_grid_and_shards_split_it() {
         &["mas_kg"],
     );
 }
+
+#[test]
+fn run_set_is_the_same_as_the_line_in_the_scene_file() {
+    let dir = scratch("set");
+    let base = std::fs::read_to_string(repo().join("scenes/paper/fig04_mpc2.toml")).unwrap();
+    let edited = scene_with(
+        &dir,
+        "edited.toml",
+        &format!("{base}\n[plant.ball]\nrolling_resistance = 0.0\n"),
+    );
+    let csv = |name: &str| dir.join(name).to_str().unwrap().to_string();
+    let by_file = json(&ballplate(&[
+        "run",
+        edited.to_str().unwrap(),
+        "--json",
+        "--csv",
+        &csv("file.csv"),
+    ]));
+    let by_set = json(&ballplate(&[
+        "run",
+        "scenes/paper/fig04_mpc2.toml",
+        "--set",
+        "plant.ball.rolling_resistance=0",
+        "--json",
+        "--csv",
+        &csv("set.csv"),
+    ]));
+    let _ = json(&ballplate(&[
+        "run",
+        "scenes/paper/fig04_mpc2.toml",
+        "--json",
+        "--csv",
+        &csv("default.csv"),
+    ]));
+    let read = |name: &str| std::fs::read(dir.join(name)).unwrap();
+    assert_eq!(read("file.csv"), read("set.csv"));
+    assert_ne!(read("set.csv"), read("default.csv"));
+    assert_eq!(by_file["ise"], by_set["ise"]);
+}
+
+#[test]
+fn replay_set_changes_the_shared_lab_and_keeps_the_controllers() {
+    // Without rolling resistance and dead band MPC2 no longer stalls, in every figure's plant.
+    let dir = scratch("replay-set");
+    let v = json(&ballplate(&[
+        "replay",
+        "--out",
+        dir.to_str().unwrap(),
+        "--json",
+        "--set",
+        "plant.ball.rolling_resistance=0.0",
+        "--set",
+        "plant.servo.deadband_us=0.0",
+    ]));
+    let runs = v["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 9);
+    let mpc2 = runs.iter().find(|r| r["controller"] == "mpc2").unwrap();
+    assert_eq!(mpc2["stalls"], 0, "{mpc2}");
+    let verdict = v["verdicts"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["controller"] == "mpc2")
+        .unwrap();
+    assert_eq!(verdict["holds"], false);
+
+    let controller = ballplate(&["replay", "--set", "controller.preset=lqr2"]);
+    assert_bad_input(&controller, &["controller.preset", "own controller"]);
+    let typo = ballplate(&["replay", "--set", "plant.ball.mas_kg=0.1"]);
+    assert_bad_input(&typo, &["mas_kg", "plant.ball.mas_kg=0.1"]);
+    let malformed = ballplate(&["run", "scenes/paper/fig05_mpc3.toml", "--set", "lag"]);
+    assert_bad_input(&malformed, &["KEY=VALUE"]);
+}

@@ -5,6 +5,7 @@
 #![allow(clippy::needless_range_loop)]
 pub mod controller;
 pub mod metrics;
+pub mod overrides;
 pub mod pil;
 pub mod runner;
 pub mod scene;

@@ -203,6 +203,18 @@ impl std::fmt::Display for SceneError {
 
 impl std::error::Error for SceneError {}
 
+/// A TOML error as one line: file, line (when the error has a place in `text`), message.
+pub(crate) fn toml_error(text: &str, path: &Path, e: &toml::de::Error) -> SceneError {
+    let line = e
+        .span()
+        .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
+    let msg = e.message().trim().replace('\n', " ");
+    match line {
+        Some(l) => SceneError(format!("{}:{l}: {msg}", path.display())),
+        None => SceneError(format!("{}: {msg}", path.display())),
+    }
+}
+
 impl Scene {
     /// Reads, parses and validates a scene file.
     pub fn load(path: &Path) -> Result<Scene, SceneError> {
@@ -217,25 +229,20 @@ impl Scene {
 
     /// Parses and validates scene text; `path` names it in errors and gives the default name.
     pub fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
-        let mut scene: Scene = toml::from_str(text).map_err(|e| {
-            let line = e
-                .span()
-                .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
-            let msg = e.message().trim().replace('\n', " ");
-            match line {
-                Some(l) => SceneError(format!("{}:{l}: {msg}", path.display())),
-                None => SceneError(format!("{}: {msg}", path.display())),
-            }
-        })?;
-        if scene.name.is_empty() {
-            scene.name = path
+        let mut scene: Scene = toml::from_str(text).map_err(|e| toml_error(text, path, &e))?;
+        scene.finish(path)?;
+        Ok(scene)
+    }
+
+    /// After deserialising: the default name from `path`, then validation.
+    pub(crate) fn finish(&mut self, path: &Path) -> Result<(), SceneError> {
+        if self.name.is_empty() {
+            self.name = path
                 .file_stem()
                 .map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned());
         }
-        scene
-            .validate()
-            .map_err(|m| SceneError(format!("{}: {m}", path.display())))?;
-        Ok(scene)
+        self.validate()
+            .map_err(|m| SceneError(format!("{}: {m}", path.display())))
     }
 
     /// Checks every number against its meaning. The message names the key.

@@ -13,6 +13,7 @@
 //! values = [0.0, 5.0]
 //! ```
 
+use crate::overrides::{self, Override};
 use crate::scene::{Scene, SceneError};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -56,8 +57,6 @@ pub fn load(path: &Path, shard: (usize, usize)) -> Result<Vec<SweepPoint>, Scene
     let base_path = path.parent().unwrap_or(Path::new(".")).join(&sweep.scene);
     let base_text = std::fs::read_to_string(&base_path)
         .map_err(|e| err(format!("scene: cannot read {}: {e}", base_path.display())))?;
-    let base: toml::Table = toml::from_str(&base_text)
-        .map_err(|e| SceneError(format!("{}: {}", base_path.display(), e.message().trim())))?;
     for (i, v) in sweep.vary.iter().enumerate() {
         if v.values.is_empty() {
             return Err(err(format!(
@@ -78,23 +77,19 @@ pub fn load(path: &Path, shard: (usize, usize)) -> Result<Vec<SweepPoint>, Scene
     for index in (0..combos).filter(|i| i % shard.1 == shard.0) {
         let mut rest = index / seeds.len();
         let seed = seeds[index % seeds.len()];
-        let mut table = base.clone();
-        let mut values = Vec::new();
+        let mut overrides = Vec::new();
         for v in &sweep.vary {
-            let value = &v.values[rest % v.values.len()];
+            overrides.push(Override {
+                key: v.key.clone(),
+                value: v.values[rest % v.values.len()].clone(),
+            });
             rest /= v.values.len();
-            set_key(&mut table, &v.key, value.clone())
-                .map_err(|m| err(format!("vary key {}: {m}", v.key)))?;
-            values.push((v.key.clone(), value.to_string()));
         }
-        let text = toml::to_string(&table).map_err(|e| err(e.to_string()))?;
-        let label = values
+        let mut scene = overrides::parse_scene(&base_text, &base_path, &overrides)?;
+        let values = overrides
             .iter()
-            .map(|(k, v)| format!("{k}={v}"))
-            .collect::<Vec<_>>()
-            .join(", ");
-        let mut scene = Scene::parse(&text, &base_path)
-            .map_err(|e| SceneError(format!("{} with {label}", e.0)))?;
+            .map(|o| (o.key.clone(), o.value.to_string()))
+            .collect();
         scene.seed = seed;
         out.push(SweepPoint {
             index,
@@ -104,23 +99,6 @@ pub fn load(path: &Path, shard: (usize, usize)) -> Result<Vec<SweepPoint>, Scene
         });
     }
     Ok(out)
-}
-
-/// Sets a dotted key (`plant.ball.mass_kg`) in a TOML table, creating tables on the way.
-fn set_key(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), String> {
-    let mut parts: Vec<&str> = key.split('.').collect();
-    let last = parts.pop().filter(|s| !s.is_empty()).ok_or("is empty")?;
-    let mut t = table;
-    for p in parts {
-        let entry = t
-            .entry(p.to_string())
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-        t = entry
-            .as_table_mut()
-            .ok_or_else(|| format!("{p} is not a table"))?;
-    }
-    t.insert(last.to_string(), value);
-    Ok(())
 }
 
 #[cfg(test)]
