@@ -6,8 +6,9 @@ use ballplate_control::ControllerGains;
 use ballplate_design::{DesignOptions, Preset, design};
 use nalgebra::{DVector, dvector};
 
-/// ISE per axis (cm² per 50 ms sample) and overshoot (%) of a 25 mm step on both axes, 10 s.
-fn step_response(preset: Preset) -> ([f64; 2], [f64; 2]) {
+/// ISE per axis (cm² per 50 ms sample), overshoot (%) and settling time into ±3 mm (s, the
+/// twin's band) of a 25 mm step on both axes, 10 s.
+fn step_response(preset: Preset) -> ([f64; 2], [f64; 2], [f64; 2]) {
     let d = design(preset, &DesignOptions::default()).unwrap();
     let (a, b) = (&d.model.a, &d.model.b);
     let step = 0.025;
@@ -15,7 +16,8 @@ fn step_response(preset: Preset) -> ([f64; 2], [f64; 2]) {
     let mut u = DVector::<f64>::zeros(2);
     let mut ise = [0.0; 2];
     let mut peak = [0.0f64; 2];
-    for _ in 0..200 {
+    let mut settled = [0.0f64; 2];
+    for k in 0..200 {
         u = match &d.gains {
             ControllerGains::StateFeedback(g) => {
                 let e = dvector![x[0] - step, x[1], x[2] - step, x[3]];
@@ -37,10 +39,13 @@ fn step_response(preset: Preset) -> ([f64; 2], [f64; 2]) {
         for n in 0..2 {
             ise[n] += ((x[2 * n] - step) * 100.0).powi(2);
             peak[n] = peak[n].max(x[2 * n]);
+            if (x[2 * n] - step).abs() > 0.003 {
+                settled[n] = (k + 1) as f64 * d.model.ts;
+            }
         }
         x = a * &x + b * &u;
     }
-    (ise, peak.map(|p| 100.0 * (p - step).max(0.0) / step))
+    (ise, peak.map(|p| 100.0 * (p - step).max(0.0) / step), settled)
 }
 
 #[test]
@@ -49,7 +54,7 @@ fn on_the_papers_model_mpc1_and_lqr3_beat_mpc3_in_ise() {
     // and LQR3 reach lower ISE than MPC3 (λ = 0.8, 5) for any step, since ISE scales with the
     // step squared: MPC3's first place must come from effects of the real rig.
     let sum = |p| {
-        let (ise, _) = step_response(p);
+        let (ise, _, _) = step_response(p);
         ise[0] + ise[1]
     };
     let mpc3 = sum(Preset::Mpc3);
@@ -58,13 +63,26 @@ fn on_the_papers_model_mpc1_and_lqr3_beat_mpc3_in_ise() {
 }
 
 #[test]
+fn on_the_papers_model_mpc3_overshoots_and_lqr3_settles_first() {
+    // §5 describes MPC3 as "no overshoot" and LQR2/3 as settling "approximately two times
+    // longer". On the model the gains were designed on, MPC3 overshoots a step by more than
+    // 5 % on both axes; LQR3 enters a ±3 mm band no later than MPC3 on either axis, and LQR2
+    // within 1.5 times MPC3's time on x and sooner on y.
+    let (_, os3, t3) = step_response(Preset::Mpc3);
+    let (_, _, t_lqr2) = step_response(Preset::Lqr2);
+    let (_, _, t_lqr3) = step_response(Preset::Lqr3);
+    assert!(os3[0] > 5.0 && os3[1] > 5.0, "{os3:?}");
+    assert!(t_lqr3[0] <= t3[0] && t_lqr3[1] < t3[1], "{t_lqr3:?} vs {t3:?}");
+    assert!(t_lqr2[0] < 1.5 * t3[0] && t_lqr2[1] < t3[1], "{t_lqr2:?} vs {t3:?}");
+}
+
+#[test]
 fn on_the_papers_model_lqr1_does_not_overshoot() {
     // §5: "LQR1 allows a shortening of that time, but overshoot appears". K_1 places a double
     // pole at 0.9404 (± 0.0019i): a critically damped loop without overshoot, and slower than
     // LQR2.
-    let (_, os1) = step_response(Preset::Lqr1);
-    let (ise1, _) = step_response(Preset::Lqr1);
-    let (ise2, _) = step_response(Preset::Lqr2);
+    let (ise1, os1, _) = step_response(Preset::Lqr1);
+    let (ise2, _, _) = step_response(Preset::Lqr2);
     assert!(os1[0] < 0.5 && os1[1] < 0.5, "{os1:?}");
     assert!(ise1[0] > ise2[0] && ise1[1] > ise2[1]);
 }
