@@ -45,7 +45,11 @@ fn step_response(preset: Preset) -> ([f64; 2], [f64; 2], [f64; 2]) {
         }
         x = a * &x + b * &u;
     }
-    (ise, peak.map(|p| 100.0 * (p - step).max(0.0) / step), settled)
+    (
+        ise,
+        peak.map(|p| 100.0 * (p - step).max(0.0) / step),
+        settled,
+    )
 }
 
 #[test]
@@ -72,8 +76,14 @@ fn on_the_papers_model_mpc3_overshoots_and_lqr3_settles_first() {
     let (_, _, t_lqr2) = step_response(Preset::Lqr2);
     let (_, _, t_lqr3) = step_response(Preset::Lqr3);
     assert!(os3[0] > 5.0 && os3[1] > 5.0, "{os3:?}");
-    assert!(t_lqr3[0] <= t3[0] && t_lqr3[1] < t3[1], "{t_lqr3:?} vs {t3:?}");
-    assert!(t_lqr2[0] < 1.5 * t3[0] && t_lqr2[1] < t3[1], "{t_lqr2:?} vs {t3:?}");
+    assert!(
+        t_lqr3[0] <= t3[0] && t_lqr3[1] < t3[1],
+        "{t_lqr3:?} vs {t3:?}"
+    );
+    assert!(
+        t_lqr2[0] < 1.5 * t3[0] && t_lqr2[1] < t3[1],
+        "{t_lqr2:?} vs {t3:?}"
+    );
 }
 
 #[test]
