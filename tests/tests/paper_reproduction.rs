@@ -6,7 +6,6 @@
 use ballplate_lab::metrics::Metrics;
 use ballplate_lab::{End, RunResult, Scene, run};
 use std::collections::HashMap;
-use std::path::Path;
 use std::sync::OnceLock;
 
 const SCENES: [&str; 11] = [
@@ -27,7 +26,7 @@ const SCENES: [&str; 11] = [
 fn runs() -> &'static HashMap<&'static str, RunResult> {
     static RUNS: OnceLock<HashMap<&'static str, RunResult>> = OnceLock::new();
     RUNS.get_or_init(|| {
-        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes");
+        let root = ballplate_tests::repo_path("scenes");
         std::thread::scope(|s| {
             let handles: Vec<_> = SCENES
                 .iter()

@@ -14,12 +14,12 @@ fn elf() -> PathBuf {
     if p.is_absolute() {
         p
     } else {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(p)
+        ballplate_tests::repo_path("").join(p)
     }
 }
 
 fn scene(name: &str, duration_s: f64) -> Scene {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../scenes/{name}.toml"));
+    let path = ballplate_tests::repo_path(&format!("scenes/{name}.toml"));
     let mut s = Scene::load(&path).unwrap();
     s.duration_s = duration_s;
     s

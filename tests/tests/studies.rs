@@ -1,10 +1,9 @@
 //! Study scenes: what a linear model leaves out, each a claim that could fail.
 
 use ballplate_lab::{Scene, run};
-use std::path::Path;
 
 fn study(name: &str) -> ballplate_lab::RunResult {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../scenes/studies/{name}.toml"));
+    let path = ballplate_tests::repo_path(&format!("scenes/studies/{name}.toml"));
     run(&Scene::load(&path).unwrap(), None).unwrap()
 }
 
@@ -48,10 +47,9 @@ fn open_loop_step_rolls_the_ball_off_the_plate() {
 #[test]
 fn literal_and_reduced_mpc_give_the_same_run() {
     let reduced = study("mpc3_median"); // median filter, reduced law
-    let scene_path =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/studies/mpc3_literal.toml");
+    let scene_path = ballplate_tests::repo_path("scenes/studies/mpc3_literal.toml");
     let literal = run(&Scene::load(&scene_path).unwrap(), None).unwrap();
-    let paper = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/paper/fig05_mpc3.toml");
+    let paper = ballplate_tests::repo_path("scenes/paper/fig05_mpc3.toml");
     let reduced_mean = run(&Scene::load(&paper).unwrap(), None).unwrap();
     // Same plant, seed and filter: the two forms of eq. 34 differ by f32 rounding only, which
     // can flip a PWM tick now and then; the ISE must agree to 1 %.

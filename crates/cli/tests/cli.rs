@@ -12,8 +12,13 @@ fn ballplate(args: &[&str]) -> Output {
         .expect("the ballplate binary runs")
 }
 
+/// The repository. From the environment cargo sets when it runs a test, not the compile-time
+/// value: a target folder shared between checkouts (as CI's is) can hold a test binary built in
+/// another checkout, whose baked-in path would name that checkout.
 fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+    std::env::var_os("CARGO_MANIFEST_DIR")
+        .map_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")), PathBuf::from)
+        .join("../..")
 }
 
 fn scratch(name: &str) -> PathBuf {

@@ -99,7 +99,11 @@ fn every_emitted_number_round_trips() {
 fn check_golden(name: &str, preset: Preset, compiled: &LoopConfig) {
     let d = design(preset, &DesignOptions::default()).unwrap();
     let text = emit_rust(&d);
-    let path = format!("{}/tests/generated/{name}.rs", env!("CARGO_MANIFEST_DIR"));
+    // The package folder of this run, not the compile-time one: a shared target folder can
+    // hold a binary built in another checkout.
+    let package = std::env::var("CARGO_MANIFEST_DIR")
+        .unwrap_or_else(|_| env!("CARGO_MANIFEST_DIR").to_string());
+    let path = format!("{package}/tests/generated/{name}.rs");
     if std::env::var_os("BALLPLATE_BLESS").is_some() {
         std::fs::write(&path, &text).unwrap();
         return;
