@@ -311,6 +311,12 @@ impl Scene {
             .ts_s
             .unwrap_or(ballplate_design::DesignOptions::default().ts);
         steps_per_period(ts, self.plant.physics.dt_s)?;
+        if self.duration_s < ts {
+            return Err(format!(
+                "duration_s must be at least one control period ({ts} s), got {}",
+                self.duration_s
+            ));
+        }
         positive(self.metrics.settling_band_mm, "metrics.settling_band_mm")?;
         positive(self.metrics.stall_min_s, "metrics.stall_min_s")?;
         positive(self.metrics.rest_speed_mm_s, "metrics.rest_speed_mm_s")?;

@@ -452,6 +452,15 @@ impl PlantParams {
                 w.min_pulse_us,
             ));
         }
+        // A pulse must fit in its frame; this also keeps the number of frames per physics step
+        // bounded (a picosecond frame would make a run take hours).
+        if w.frame_period_s * 1e6 <= w.max_pulse_us {
+            return Err(err(
+                "pwm.frame_period_s",
+                "longer than the longest pulse (pwm.max_pulse_us)",
+                w.frame_period_s,
+            ));
+        }
 
         let a = &self.panel;
         if !(1..=16).contains(&a.adc_bits) {
@@ -478,13 +487,20 @@ impl PlantParams {
             ));
         }
         positive("physics.gravity_m_s2", h.gravity_m_s2)?;
-        positive("physics.length_unit_m", h.length_unit_m)?;
+        if !(1e-3..=1.0).contains(&h.length_unit_m) {
+            return Err(err(
+                "physics.length_unit_m",
+                "in 0.001..=1 m (the scale of the ball; Rapier's default is 1 m)",
+                h.length_unit_m,
+            ));
+        }
         positive("physics.contact_frequency_hz", h.contact_frequency_hz)?;
         positive("physics.contact_damping_ratio", h.contact_damping_ratio)?;
-        if h.solver_iterations == 0 {
+        // One contact converges in one iteration; thousands would only make a run crawl.
+        if !(1..=64).contains(&h.solver_iterations) {
             return Err(err(
                 "physics.solver_iterations",
-                ">= 1",
+                "in 1..=64",
                 h.solver_iterations,
             ));
         }
