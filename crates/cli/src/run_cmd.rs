@@ -64,6 +64,7 @@ pub fn write_outputs(
             scene_name: result.scene.clone(),
             controller: result.controller.clone(),
             seed: result.seed,
+            scene_toml: scene.to_toml().map_err(|e| Failure::other(e.0))?,
             geometry: geometry(scene),
         };
         write_rrd(p, &meta, &result.trace).map_err(|e| Failure::other(e.to_string()))?;

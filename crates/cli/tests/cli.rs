@@ -406,7 +406,21 @@ fn run_set_is_the_same_as_the_line_in_the_scene_file() {
         "--json",
         "--csv",
         &csv("set.csv"),
+        "--rrd",
+        &csv("set.rrd"),
     ]));
+    // The recording carries the scene as run, override included.
+    let summary = ballplate_record::read_rrd_summary(&dir.join("set.rrd")).unwrap();
+    let scene_toml = summary
+        .entities
+        .values()
+        .flat_map(|e| &e.static_texts)
+        .find(|t| t.contains("[plant.ball]"))
+        .expect("the recording holds the scene");
+    assert!(
+        scene_toml.contains("rolling_resistance = 0.0"),
+        "{scene_toml}"
+    );
     let _ = json(&ballplate(&[
         "run",
         "scenes/paper/fig04_mpc2.toml",

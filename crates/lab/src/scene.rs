@@ -234,6 +234,12 @@ impl Scene {
         Ok(scene)
     }
 
+    /// The scene as TOML with every default spelled out: what a run used, for its records.
+    pub fn to_toml(&self) -> Result<String, SceneError> {
+        toml::to_string(self)
+            .map_err(|e| SceneError(format!("cannot write the scene as TOML: {e}")))
+    }
+
     /// After deserialising: the default name from `path`, then validation.
     pub(crate) fn finish(&mut self, path: &Path) -> Result<(), SceneError> {
         if self.name.is_empty() {

@@ -14,6 +14,9 @@ pub struct RunMeta {
     pub controller: String,
     /// Seed of the run's random generators.
     pub seed: u64,
+    /// The scene as run, every default spelled out and overrides applied (TOML), so a
+    /// recording says on its own what produced it.
+    pub scene_toml: String,
     /// Plant geometry for the 3D view.
     pub geometry: Geometry,
 }

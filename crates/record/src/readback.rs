@@ -8,7 +8,7 @@ use std::io::BufReader;
 use std::path::Path;
 
 use rerun::TimelineName;
-use rerun::external::arrow::array::Array as _;
+use rerun::external::arrow::array::{Array as _, StringArray};
 use rerun::external::re_log_encoding::DecoderApp;
 use rerun::log::{Chunk, LogMsg};
 
@@ -30,6 +30,8 @@ pub struct EntitySummary {
     pub last_s: Option<f64>,
     /// Static rows (valid at every time: styling, coordinates, properties).
     pub static_rows: usize,
+    /// Every string of its static rows (text components such as the run's properties).
+    pub static_texts: Vec<String>,
 }
 
 /// What a recording holds, per entity path (written without the leading `/`, e.g.
@@ -69,6 +71,7 @@ struct Accumulator {
     rows_with_data: usize,
     times_ns: BTreeSet<i64>,
     static_rows: usize,
+    static_texts: Vec<String>,
 }
 
 /// Decodes the recording at `path` and summarises it.
@@ -114,6 +117,7 @@ pub fn read_rrd_summary(path: &Path) -> Result<RrdSummary, RecordError> {
                 first_s: a.times_ns.first().map(|&t| t as f64 * 1e-9),
                 last_s: a.times_ns.last().map(|&t| t as f64 * 1e-9),
                 static_rows: a.static_rows,
+                static_texts: a.static_texts,
             };
             (path, s)
         })
@@ -128,6 +132,12 @@ fn add_chunk(acc: &mut BTreeMap<String, Accumulator>, chunk: &Chunk) {
         .or_default();
     if chunk.is_static() {
         a.static_rows += chunk.num_rows();
+        for list in chunk.components().list_arrays() {
+            if let Some(strings) = list.values().as_any().downcast_ref::<StringArray>() {
+                a.static_texts
+                    .extend(strings.iter().flatten().map(str::to_owned));
+            }
+        }
         return;
     }
     let Some(times) = chunk.timelines().get(&TimelineName::from(SIM_TIME)) else {

@@ -9,6 +9,10 @@
 //!   `y`, in mm; `u1/{commanded,actual}`, `u2/…` in degrees; `normal_force` (N), `dropouts`,
 //!   `rejected`, `stalled`.
 //!
+//! The recording's `run` properties name the scene, controller and seed and hold the scene as
+//! run (`scene_toml`: every default spelled out, overrides applied), so a file says on its own
+//! what produced it.
+//!
 //! Every series is on the `sim_time` timeline (seconds of simulated time), one row per control
 //! period. A missing value (NaN panel reading) becomes an empty row, which Rerun draws as a gap.
 //!
@@ -119,7 +123,8 @@ fn log_static(rec: &RecordingStream, meta: &RunMeta) -> RecordingStreamResult<()
             .with_component::<Text>("controller", text(meta.controller.clone()))
             // Text, because a u64 seed does not fit a float exactly.
             .with_component::<Text>("seed", text(meta.seed.to_string()))
-            .with_component::<Text>("geometry", text(format!("{g:?}"))),
+            .with_component::<Text>("geometry", text(format!("{g:?}")))
+            .with_component::<Text>("scene_toml", text(meta.scene_toml.clone())),
     )?;
 
     rec.log_static("world", &ViewCoordinates::RIGHT_HAND_Z_UP())?;

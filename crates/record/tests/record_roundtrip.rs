@@ -25,6 +25,7 @@ fn meta() -> RunMeta {
         scene_name: "synthetic".into(),
         controller: "lqr2".into(),
         seed: 7,
+        scene_toml: "duration_s = 3.0\n[controller]\npreset = \"lqr2\"\n".into(),
         geometry: Geometry::default(),
     }
 }
@@ -117,6 +118,14 @@ fn rrd_reads_back_with_every_series_at_20_hz() {
         "plots/dropouts",
         "plots/stalled",
     ];
+    // The scene that produced the run travels with it.
+    assert!(
+        summary
+            .entities
+            .values()
+            .any(|e| e.static_texts.contains(&meta().scene_toml)),
+        "no entity holds the scene TOML"
+    );
     let paths: Vec<&str> = summary.entity_paths().collect();
     for p in temporal {
         let e = summary
