@@ -59,12 +59,20 @@ pub fn run(
                 "settling_s": p.settling.map(|s| json!({"x": {"avg": s[0], "max": s[1]}, "y": {"avg": s[2], "max": s[3]}})),
             })).collect::<Vec<_>>(),
             "verdicts": verdicts,
+            "overrides": overrides.iter().map(ToString::to_string).collect::<Vec<_>>(),
         });
         println!("{}", serde_json::to_string_pretty(&obj).unwrap_or_default());
     } else {
         let band_mm = scenes
             .first()
             .map_or(f64::NAN, |(_, s)| s.metrics.settling_band_mm);
+        if !overrides.is_empty() {
+            let list: Vec<String> = overrides.iter().map(ToString::to_string).collect();
+            println!(
+                "The paper's lab with --set {}: not the default twin.\n",
+                list.join(", ")
+            );
+        }
         print_tables(&runs, band_mm);
         print_verdicts(&verdicts);
         println!(

@@ -450,6 +450,13 @@ fn replay_set_changes_the_shared_lab_and_keeps_the_controllers() {
     ]));
     let runs = v["runs"].as_array().unwrap();
     assert_eq!(runs.len(), 9);
+    assert_eq!(
+        v["overrides"],
+        serde_json::json!([
+            "plant.ball.rolling_resistance=0.0",
+            "plant.servo.deadband_us=0.0"
+        ])
+    );
     let mpc2 = runs.iter().find(|r| r["controller"] == "mpc2").unwrap();
     assert_eq!(mpc2["stalls"], 0, "{mpc2}");
     let verdict = v["verdicts"]
