@@ -61,3 +61,32 @@ fn literal_and_reduced_mpc_give_the_same_run() {
     // The median run is a different run (another filter), but also settles.
     assert!(reduced.metrics.settling_s.x.is_some());
 }
+
+#[test]
+fn breakaway_resistance_barely_changes_the_mpc2_stall() {
+    // With μ_s = 3 μ_r the ball is held on steeper tilts while nothing moves, but every servo
+    // step unseats it (see the scene). So the stalls stay within one of the paper plant's, and
+    // a dent fifty times deeper than the rolling value gives the same run as three times: what
+    // ends a stall is a servo step, not the drive outgrowing μ_s.
+    let base = study("mpc2_breakaway");
+    let paper = run(
+        &Scene::load(&ballplate_tests::repo_path("scenes/paper/fig04_mpc2.toml")).unwrap(),
+        None,
+    )
+    .unwrap();
+    let (b, p) = (&base.metrics, &paper.metrics);
+    assert!(
+        b.stalls > 0 && b.stalls.abs_diff(p.stalls) <= 1,
+        "{} vs {}",
+        b.stalls,
+        p.stalls
+    );
+    let mut scene = Scene::load(&ballplate_tests::repo_path(
+        "scenes/studies/mpc2_breakaway.toml",
+    ))
+    .unwrap();
+    scene.plant.ball.static_rolling_resistance = Some(0.05);
+    let deep = run(&scene, None).unwrap();
+    assert_eq!(deep.metrics.stalls, b.stalls);
+    assert_eq!((deep.metrics.ise.x, deep.metrics.ise.y), (b.ise.x, b.ise.y));
+}

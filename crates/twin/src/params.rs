@@ -52,6 +52,13 @@ pub struct BallParams {
     /// (0.057°, ≈ 0.4° of servo arm on the x axis). 0.005 and above make every controller
     /// without integral action stall far outside any band the paper's Table 4 could use.
     pub rolling_resistance: f64,
+    /// Breakaway resistance μ_s ≥ μ_r of a ball at rest (dimensionless; holding torque
+    /// ≤ μ_s N r): a resting ball sinks a little into the PET film and must climb out of its
+    /// dent before it rolls, after which μ_r applies. Unset (the default): μ_s = μ_r, no
+    /// separate breakaway, since no measurement of the panel's film is at hand. Set it to study
+    /// stick-slip: a ball held until the drive exceeds μ_s, then rolling against μ_r only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub static_rolling_resistance: Option<f64>,
 }
 
 impl Default for BallParams {
@@ -62,11 +69,18 @@ impl Default for BallParams {
             friction: 0.3,
             restitution: 0.5,
             rolling_resistance: 0.001,
+            static_rolling_resistance: None,
         }
     }
 }
 
 impl BallParams {
+    /// The breakaway resistance μ_s (μ_r when unset).
+    pub fn breakaway_resistance(&self) -> f64 {
+        self.static_rolling_resistance
+            .unwrap_or(self.rolling_resistance)
+    }
+
     /// Radius of a solid sphere of this mass and density [m].
     pub fn radius_m(&self) -> f64 {
         (3.0 * self.mass_kg / (4.0 * std::f64::consts::PI * self.density_kg_m3)).cbrt()
@@ -379,6 +393,15 @@ impl PlantParams {
         non_negative("ball.friction", b.friction)?;
         probability("ball.restitution", b.restitution)?;
         non_negative("ball.rolling_resistance", b.rolling_resistance)?;
+        if let Some(mu_s) = b.static_rolling_resistance
+            && !(mu_s.is_finite() && mu_s >= b.rolling_resistance)
+        {
+            return Err(err(
+                "ball.static_rolling_resistance",
+                "finite and >= ball.rolling_resistance",
+                mu_s,
+            ));
+        }
 
         let p = &self.plate;
         positive("plate.width_m", p.width_m)?;

@@ -71,7 +71,7 @@ impl Plant {
             neutral.map(|t| t.round().clamp(0.0, 65535.0) as u16),
         );
         let tilt = [0.0, 0.0];
-        Ok(Plant {
+        let mut plant = Plant {
             scene: Scene::new(params, tilt, ball_start_xy),
             servos,
             pwm,
@@ -91,7 +91,18 @@ impl Plant {
             steps: 0,
             end: None,
             params: params.clone(),
-        })
+        };
+        plant.rest_on_plate();
+        Ok(plant)
+    }
+
+    /// The contact state of a ball resting on the plate: in contact, carrying its weight's
+    /// normal component. The first step's rolling resistance needs it; measured contact takes
+    /// over from the first step's impulse on.
+    fn rest_on_plate(&mut self) {
+        let normal = self.plate_rot * DVec3::Z;
+        self.normal_force = (-self.params.ball.mass_kg * self.gravity.dot(normal)).max(0.0);
+        self.contact = true;
     }
 
     /// Runs `samples.len()` physics steps (one control period: 50 at 1 ms), with `compare`
@@ -149,8 +160,12 @@ impl Plant {
     pub fn place_ball_above(&mut self, xy: [f64; 2], gap_m: f64) {
         let world = scene::ball_world_on_plate(self.tilt, xy, self.radius + gap_m.max(0.0));
         self.scene.place_ball(world, DQuat::IDENTITY);
-        self.normal_force = 0.0;
-        self.contact = false;
+        if gap_m > 0.0 {
+            self.normal_force = 0.0;
+            self.contact = false;
+        } else {
+            self.rest_on_plate();
+        }
     }
 
     /// Ground truth now.
@@ -279,6 +294,7 @@ impl Plant {
             mass: self.params.ball.mass_kg,
             radius: self.radius,
             mu_r: self.params.ball.rolling_resistance,
+            mu_s: self.params.ball.breakaway_resistance(),
             normal_force: self.normal_force,
             dt,
         });

@@ -17,6 +17,11 @@
 //! −I_c ω_t/dt would let gravity add a·dt of speed every step before the torque reacts: a
 //! resting ball would creep by ~a·dt² per step.
 //!
+//! Breakaway: while the ball is at rest the cap is μ_s N r (μ_s ≥ μ_r, the
+//! `static_rolling_resistance`), so it stays on tilts up to tan Φ < μ_s; once it rolls the cap
+//! drops to μ_r N r and it accelerates at (5/7) g (sin Φ − μ_r cos Φ). With μ_s = μ_r (the
+//! default) the two coincide.
+//!
 //! Left out of the drive: the plate's angular acceleration (pseudo-forces at the contact).
 //! It only matters in the step a servo starts or stops, where the resistance saturates for a
 //! step and Rapier's friction carries the rest.
@@ -44,6 +49,8 @@ pub struct RollingState {
     pub radius: f64,
     /// Coefficient of rolling resistance μ_r.
     pub mu_r: f64,
+    /// Breakaway resistance μ_s ≥ μ_r, the cap while the ball is at rest.
+    pub mu_s: f64,
     /// Normal force [N] (the previous step's, from the contact impulse).
     pub normal_force: f64,
     /// Physics step [s].
@@ -53,25 +60,33 @@ pub struct RollingState {
 /// Torque [N·m] to apply to the ball during the coming step (zero without contact).
 pub fn torque(s: &RollingState) -> DVec3 {
     let cap = s.mu_r * s.normal_force * s.radius;
-    // Also catches NaN inputs: no torque rather than a poisoned one.
-    let active = cap > 0.0 && s.dt > 0.0;
-    if !active {
-        return DVec3::ZERO;
-    }
     let n = s.normal;
     let rel = s.ball_angvel - s.plate_angvel;
     let rolling = rel - rel.dot(n) * n;
+    let rolling_len = rolling.length();
+    let at_rest = rolling_len * s.radius <= ROLLING_EPS_M_S;
+    // A resting ball is held up to the breakaway torque; once it rolls, μ_r applies.
+    let hold_cap = if at_rest {
+        s.mu_s.max(s.mu_r) * s.normal_force * s.radius
+    } else {
+        cap
+    };
+    // Also catches NaN inputs: no torque rather than a poisoned one.
+    let active = hold_cap > 0.0 && s.dt > 0.0;
+    if !active {
+        return DVec3::ZERO;
+    }
     let inertia_contact = 1.4 * s.mass * s.radius * s.radius;
     let drive = s.mass * s.radius * n.cross(s.gravity);
     let needed = -inertia_contact / s.dt * rolling - drive;
     let needed_len = needed.length();
-    if needed_len <= cap {
+    if needed_len <= hold_cap {
         return needed;
     }
-    let rolling_len = rolling.length();
-    if rolling_len * s.radius > ROLLING_EPS_M_S {
-        -cap / rolling_len * rolling
-    } else {
+    if at_rest {
+        // Breaking away: against the drive, with the rolling value.
         cap / needed_len * needed
+    } else {
+        -cap / rolling_len * rolling
     }
 }

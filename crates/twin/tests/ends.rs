@@ -63,6 +63,12 @@ fn validate_names_the_key() {
     p.physics.dt_s = 0.0;
     assert_eq!(p.validate().unwrap_err().key, "physics.dt_s");
     let mut p = PlantParams::default();
+    p.ball.static_rolling_resistance = Some(0.5 * p.ball.rolling_resistance);
+    assert_eq!(
+        p.validate().unwrap_err().key,
+        "ball.static_rolling_resistance"
+    );
+    let mut p = PlantParams::default();
     p.servo.travel_min_rad = 1.0;
     assert_eq!(p.validate().unwrap_err().key, "servo.travel_min_rad");
 

@@ -132,6 +132,47 @@ fn rolling_resistance_slows_rolling_to_the_closed_form() {
     }
 }
 
+/// Breakaway: with μ_s = 3 μ_r a resting ball stays on a tilt between the two slopes, and on a
+/// steeper one it breaks away and then rolls against μ_r alone: (5/7) g (sin Φ − μ_r cos Φ),
+/// three times the acceleration μ_s would leave at tan Φ = 4 μ_r.
+#[test]
+fn breakaway_holds_up_to_mu_s_and_then_rolls_against_mu_r() {
+    let mut p = PlantParams::default();
+    p.ball.rolling_resistance = 0.002;
+    p.ball.static_rolling_resistance = Some(0.006);
+    let (mu_r, mu_s) = (0.002f64, 0.006f64);
+    for axis in 0..2 {
+        let mut plant = Plant::new(&p, [0.0, 0.0], 1).unwrap();
+        let mut tilt = [0.0, 0.0];
+        tilt[axis] = (0.5 * (mu_r + mu_s)).atan();
+        plant.override_plate_tilt(Some(tilt));
+        let start = plant.truth().ball_plate_pos;
+        let truths = hold(&mut plant, 5_000);
+        let end = truths.last().unwrap().ball_plate_pos;
+        let creep = (end[0] - start[0]).hypot(end[1] - start[1]);
+        // The no-creep bound of the stiction test above.
+        assert!(creep < 1e-4, "axis {axis}: held ball crept {creep} m");
+
+        let mut plant = Plant::new(&p, [0.0, 0.0], 1).unwrap();
+        let tilt_rad = (4.0 * mu_r).atan();
+        let mut tilt = [0.0, 0.0];
+        tilt[axis] = tilt_rad;
+        plant.override_plate_tilt(Some(tilt));
+        let truths = hold(&mut plant, 1_500);
+        let a = fitted_acceleration(&truths[10..], axis);
+        let kinetic = five_sevenths_g(&p) * (tilt_rad.sin() - mu_r * tilt_rad.cos());
+        eprintln!(
+            "measured: axis {axis}: a/kinetic − 1 = {:.2e}",
+            a / kinetic - 1.0
+        );
+        // Same 2 % bound as the rolling closed form; μ_s would give a third of `kinetic`.
+        assert!(
+            (a / kinetic - 1.0).abs() < 0.02,
+            "axis {axis}: a = {a}, kinetic closed form {kinetic}"
+        );
+    }
+}
+
 /// Runs the tilt-under-a-resting-ball experiment: level plate, ball at rest (settled), then
 /// the x servo is commanded to a 3° plate tilt. Returns (fitted acceleration, expected).
 fn tilt_under_resting_ball(p: &PlantParams) -> (f64, f64) {
