@@ -118,16 +118,12 @@ fn rolling_resistance_slows_rolling_to_the_closed_form() {
         // 0.5 s at 5° covers 0.1 m; 0.6 s at smaller tilts less.
         let steps = if deg > 3.0 { 500 } else { 600 };
         let truths = hold(&mut plant, steps);
-        let a = fitted_acceleration(&truths[10..], axis);
         let expected = five_sevenths_g(&p) * (tilt_rad.sin() - mu * tilt_rad.cos());
-        eprintln!(
-            "measured: axis {axis} {deg}° μ_r {mu}: a/expected − 1 = {:.2e}",
-            a / expected - 1.0
-        );
-        // The bound: 2 %.
-        assert!(
-            (a / expected - 1.0).abs() < 0.02,
-            "axis {axis} at {deg}°: a = {a}, expected {expected}"
+        assert_rolls_at(
+            &truths,
+            axis,
+            expected,
+            &format!("axis {axis} {deg}° μ_r {mu}"),
         );
     }
 }
@@ -159,16 +155,13 @@ fn breakaway_holds_up_to_mu_s_and_then_rolls_against_mu_r() {
         tilt[axis] = tilt_rad;
         plant.override_plate_tilt(Some(tilt));
         let truths = hold(&mut plant, 1_500);
-        let a = fitted_acceleration(&truths[10..], axis);
+        // μ_s would leave a third of this.
         let kinetic = five_sevenths_g(&p) * (tilt_rad.sin() - mu_r * tilt_rad.cos());
-        eprintln!(
-            "measured: axis {axis}: a/kinetic − 1 = {:.2e}",
-            a / kinetic - 1.0
-        );
-        // Same 2 % bound as the rolling closed form; μ_s would give a third of `kinetic`.
-        assert!(
-            (a / kinetic - 1.0).abs() < 0.02,
-            "axis {axis}: a = {a}, kinetic closed form {kinetic}"
+        assert_rolls_at(
+            &truths,
+            axis,
+            kinetic,
+            &format!("axis {axis} after breakaway"),
         );
     }
 }

@@ -76,6 +76,20 @@ pub fn fitted_acceleration(truths: &[Truth], axis: usize) -> f64 {
     fit_quadratic(&t, &x)[2]
 }
 
+/// Asserts that the ball's fitted acceleration on `axis` (after the first 10 steps) is within
+/// 2 % of the closed form `expected` (the bound), and prints the ratio.
+pub fn assert_rolls_at(truths: &[Truth], axis: usize, expected: f64, what: &str) {
+    let a = fitted_acceleration(&truths[10..], axis);
+    eprintln!(
+        "measured: {what}: a/expected − 1 = {:.2e}",
+        a / expected - 1.0
+    );
+    assert!(
+        (a / expected - 1.0).abs() < 0.02,
+        "{what}: a = {a}, expected {expected}"
+    );
+}
+
 /// Default parameters without rolling resistance.
 pub fn frictionless() -> PlantParams {
     let mut p = PlantParams::default();
