@@ -90,3 +90,35 @@ fn breakaway_resistance_barely_changes_the_mpc2_stall() {
     assert_eq!(deep.metrics.stalls, b.stalls);
     assert_eq!((deep.metrics.ise.x, deep.metrics.ise.y), (b.ise.x, b.ise.y));
 }
+
+#[test]
+fn neither_reading_of_the_pid_units_fits_pd_and_pid_together() {
+    // Table 4 times the PID (3.75 s on x, 4.5 s on y, "significant overshoot") and Table 3
+    // gives PD 4.6 times the PID's ISE for its steady-state error. Of the two readings of K
+    // that carry a natural factor (servo or plate degrees per mm), neither fits. Read as plate degrees per
+    // mm, the PID settles with overshoot, near the paper's times; but the PD, four times as
+    // stiff as the paper scenes' reading, then settles too, with under 1 mm of error and less
+    // ISE than the PID. The paper scenes' reading fails the other way: the PID never settles.
+    let pid = study("pid_plate_units").metrics;
+    let pd = study("pd_plate_units").metrics;
+    let (tx, ty) = (pid.settling_s.x.unwrap(), pid.settling_s.y.unwrap());
+    assert!(tx.avg < 5.0 && ty.avg < 5.0, "{tx:?} {ty:?}");
+    assert!(pid.overshoot_pct.x > 10.0 && pid.overshoot_pct.y > 10.0);
+    assert!(pd.settling_s.x.is_some() && pd.settling_s.y.is_some());
+    assert!(pd.steady_error_mm.x < 1.0 && pd.steady_error_mm.y < 1.0);
+    assert!(pd.ise.x + pd.ise.y < pid.ise.x + pid.ise.y);
+
+    let paper = |name: &str| {
+        run(
+            &Scene::load(&ballplate_tests::repo_path(&format!(
+                "scenes/paper/{name}.toml"
+            )))
+            .unwrap(),
+            None,
+        )
+        .unwrap()
+        .metrics
+    };
+    let paper_pid = paper("fig09_pid");
+    assert!(paper_pid.settling_s.x.is_none() && paper_pid.settling_s.y.is_none());
+}
