@@ -4,13 +4,14 @@
 //!
 //! The interface is plain data: timer compare values in, raw ADC counts out, plus ground
 //! truth for recording. One concept per module:
-//! [`params`], [`linkage`], [`servo`], [`pwm`], [`panel`], [`rolling_resistance`], [`scene`],
+//! [`params`], [`per_axis`], [`linkage`], [`servo`], [`pwm`], [`panel`], [`rolling_resistance`], [`scene`],
 //! [`plant`], [`outcome`].
 
 pub mod linkage;
 pub mod outcome;
 pub mod panel;
 pub mod params;
+pub mod per_axis;
 pub mod plant;
 pub mod pwm;
 pub mod rolling_resistance;
@@ -22,6 +23,7 @@ pub use params::{
     BallParams, LinkageParams, PanelParams, ParamError, PhysicsParams, PlantParams, PlateParams,
     PwmParams, ServoParams,
 };
+pub use per_axis::PerAxis;
 pub use plant::Plant;
 /// Rapier, re-exported so tests and benchmarks use the very same version.
 pub use rapier3d;

@@ -3,6 +3,7 @@
 //! Each default names its source. Values the paper does not print are our choice, marked
 //! "chosen" with the reason; the lead calibrates them against the lab later.
 
+pub use crate::per_axis::PerAxis;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
@@ -59,6 +60,15 @@ pub struct BallParams {
     /// stick-slip: a ball held until the drive exceeds μ_s, then rolling against μ_r only.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub static_rolling_resistance: Option<f64>,
+    /// Viscous rolling resistance c [1/s]: a torque opposing the ball's rolling relative to
+    /// the plate, proportional to the rolling speed, sized so that on a level plate (μ_r = 0)
+    /// the rolling speed decays as e^(−c t) and on a tilt Φ the ball reaches the terminal
+    /// speed (5/7) g sin Φ / c. It stands for the viscoelastic loss of a ball pressing a moving
+    /// dent into the panel's polymer top film (hysteresis rolling resistance grows with
+    /// speed), which the Coulomb μ_r alone leaves out. Acts only while the ball touches the
+    /// plate. Default 0: no measurement of the film is at hand; `ballplate calibrate` fits it
+    /// (`scenes/calibration/`).
+    pub viscous_rolling_s: f64,
 }
 
 impl Default for BallParams {
@@ -70,6 +80,7 @@ impl Default for BallParams {
             restitution: 0.5,
             rolling_resistance: 0.001,
             static_rolling_resistance: None,
+            viscous_rolling_s: 0.0,
         }
     }
 }
@@ -137,7 +148,10 @@ impl Default for LinkageParams {
     }
 }
 
-/// The servos (Hitec HS-5485HB class), axis order [x, y].
+/// The servos (Hitec HS-5485HB class), axis order [x, y]. The settings of the servo's own
+/// mechanics (`max_speed_rad_s`, `deadband_us`, `lag_s`, `backlash_deg`) take one number for
+/// both servos or an array [x, y]: the two servos drive rods of different lengths and carry
+/// different loads.
 #[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ServoParams {
@@ -154,16 +168,23 @@ pub struct ServoParams {
     pub travel_max_rad: f64,
     /// Maximum arm speed [rad/s]. Default 60°/0.2 s = 5.236 rad/s (§4.1 and the HS-5485HB
     /// data sheet at 4.8 V, no load).
-    pub max_speed_rad_s: f64,
+    pub max_speed_rad_s: PerAxis,
     /// Dead band width [µs]: the servo does not move while the commanded pulse is within ±half
     /// of it from the arm's position, and stops as soon as it gets inside. Default 5 µs:
     /// Hitec's data sheets list the dead band width this way (HS-311 sheet: 5 µs); the
     /// HS-5485HB value was not found, so the family value is used.
-    pub deadband_us: f64,
+    pub deadband_us: PerAxis,
     /// First-order time constant of the arm's approach [s]; 0 = pure rate limit. Default 0:
     /// a digital servo's position loop runs at the rate limit until it is within a fraction of
     /// a degree of the target, far below what the 50 ms control period can see.
-    pub lag_s: f64,
+    pub lag_s: PerAxis,
+    /// Gear backlash [°]: total play between the servo's gear train and its output arm. The
+    /// arm does not move until the gears have crossed the play, then follows them half the
+    /// play behind (a dead zone with hysteresis on the arm angle); a reversing command loses
+    /// the whole play before the arm turns back. Default 0: the data sheet prints none;
+    /// nylon/Karbonite-geared hobby servos show a fraction of a degree to about 1° of play at
+    /// the horn (`ballplate calibrate` fits it).
+    pub backlash_deg: PerAxis,
 }
 
 impl Default for ServoParams {
@@ -173,9 +194,10 @@ impl Default for ServoParams {
             us_per_degree: 10.0,
             travel_min_rad: -30f64.to_radians(),
             travel_max_rad: 30f64.to_radians(),
-            max_speed_rad_s: 60f64.to_radians() / 0.2,
-            deadband_us: 5.0,
-            lag_s: 0.0,
+            max_speed_rad_s: PerAxis::both(60f64.to_radians() / 0.2),
+            deadband_us: PerAxis::both(5.0),
+            lag_s: PerAxis::both(0.0),
+            backlash_deg: PerAxis::both(0.0),
         }
     }
 }
@@ -393,6 +415,14 @@ impl PlantParams {
         non_negative("ball.friction", b.friction)?;
         probability("ball.restitution", b.restitution)?;
         non_negative("ball.rolling_resistance", b.rolling_resistance)?;
+        non_negative("ball.viscous_rolling_s", b.viscous_rolling_s)?;
+        if b.viscous_rolling_s > 100.0 {
+            return Err(err(
+                "ball.viscous_rolling_s",
+                "at most 100 1/s (a ball that stops within 10 ms of rolling)",
+                b.viscous_rolling_s,
+            ));
+        }
         if let Some(mu_s) = b.static_rolling_resistance
             && !(mu_s.is_finite() && mu_s >= b.rolling_resistance)
         {
@@ -458,9 +488,27 @@ impl PlantParams {
                 format!("[{}, {}]", s.travel_min_rad, s.travel_max_rad),
             ));
         }
-        positive("servo.max_speed_rad_s", s.max_speed_rad_s)?;
-        non_negative("servo.deadband_us", s.deadband_us)?;
-        non_negative("servo.lag_s", s.lag_s)?;
+        for axis in 0..2 {
+            let key = |k: &str| format!("servo.{k}[{axis}]");
+            positive(&key("max_speed_rad_s"), s.max_speed_rad_s.of(axis))?;
+            non_negative(&key("deadband_us"), s.deadband_us.of(axis))?;
+            non_negative(&key("lag_s"), s.lag_s.of(axis))?;
+            if s.lag_s.of(axis) > 1.0 {
+                return Err(err(
+                    &key("lag_s"),
+                    "at most 1 s (a servo slower than that cannot hold a ball)",
+                    s.lag_s.of(axis),
+                ));
+            }
+            non_negative(&key("backlash_deg"), s.backlash_deg.of(axis))?;
+            if s.backlash_deg.of(axis) > 10.0 {
+                return Err(err(
+                    &key("backlash_deg"),
+                    "at most 10° (a sixth of the servo's travel)",
+                    s.backlash_deg.of(axis),
+                ));
+            }
+        }
 
         let w = &self.pwm;
         positive("pwm.frame_period_s", w.frame_period_s)?;

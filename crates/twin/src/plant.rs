@@ -168,6 +168,18 @@ impl Plant {
         }
     }
 
+    /// Sets the ball rolling without slip at plate-frame velocity `vel_xy` [m/s] relative to
+    /// the plate, where it is now (as a flick of a finger would).
+    pub fn launch_ball(&mut self, vel_xy: [f64; 2]) {
+        let n = self.plate_rot * DVec3::Z;
+        let v = self.plate_rot * DVec3::new(vel_xy[0], vel_xy[1], 0.0);
+        let world = DVec3::from_array(self.truth().ball_world);
+        let plate_vel = self.plate_angvel.cross(world);
+        // No slip at the contact point −r n: v + ω × (−r n) = 0, so ω = n × v / r.
+        self.scene
+            .set_ball_velocity(v + plate_vel, n.cross(v) / self.radius + self.plate_angvel);
+    }
+
     /// Ground truth now.
     pub fn truth(&self) -> Truth {
         let ball = &self.scene.bodies[self.scene.ball];
@@ -295,6 +307,7 @@ impl Plant {
             radius: self.radius,
             mu_r: self.params.ball.rolling_resistance,
             mu_s: self.params.ball.breakaway_resistance(),
+            viscous: self.params.ball.viscous_rolling_s,
             normal_force: self.normal_force,
             dt,
         });

@@ -22,6 +22,13 @@
 //! drops to μ_r N r and it accelerates at (5/7) g (sin Φ − μ_r cos Φ). With μ_s = μ_r (the
 //! default) the two coincide.
 //!
+//! Viscous part: a torque −c' I_c ω_t (ω_t the rolling part of ω_rel) while the ball touches
+//! the plate, so that I_c ω̇_t = −c I_c ω_t on a level plate: the rolling speed decays as
+//! e^(−c t), and on a tilt Φ the ball tends to (5/7) g sin Φ / c. c' = (1 − e^(−c dt)) / dt
+//! makes the discrete steps decay exactly as e^(−c t). The Coulomb part then acts on what is
+//! left: the stop torque it compares with its cap already counts the viscous torque, so
+//! together they still stop the rolling but never reverse it.
+//!
 //! Left out of the drive: the plate's angular acceleration (pseudo-forces at the contact).
 //! It only matters in the step a servo starts or stops, where the resistance saturates for a
 //! step and Rapier's friction carries the rest.
@@ -51,6 +58,8 @@ pub struct RollingState {
     pub mu_r: f64,
     /// Breakaway resistance μ_s ≥ μ_r, the cap while the ball is at rest.
     pub mu_s: f64,
+    /// Viscous rolling resistance c [1/s] (the rolling speed's decay rate on a level plate).
+    pub viscous: f64,
     /// Normal force [N] (the previous step's, from the contact impulse).
     pub normal_force: f64,
     /// Physics step [s].
@@ -59,34 +68,41 @@ pub struct RollingState {
 
 /// Torque [N·m] to apply to the ball during the coming step (zero without contact).
 pub fn torque(s: &RollingState) -> DVec3 {
+    // Also catches NaN inputs: no torque rather than a poisoned one.
+    if !(s.normal_force > 0.0 && s.dt > 0.0) {
+        return DVec3::ZERO;
+    }
     let cap = s.mu_r * s.normal_force * s.radius;
     let n = s.normal;
     let rel = s.ball_angvel - s.plate_angvel;
     let rolling = rel - rel.dot(n) * n;
     let rolling_len = rolling.length();
     let at_rest = rolling_len * s.radius <= ROLLING_EPS_M_S;
+    let inertia_contact = 1.4 * s.mass * s.radius * s.radius;
+    let viscous = if s.viscous > 0.0 {
+        -(1.0 - (-s.viscous * s.dt).exp()) / s.dt * inertia_contact * rolling
+    } else {
+        DVec3::ZERO
+    };
     // A resting ball is held up to the breakaway torque; once it rolls, μ_r applies.
     let hold_cap = if at_rest {
         s.mu_s.max(s.mu_r) * s.normal_force * s.radius
     } else {
         cap
     };
-    // Also catches NaN inputs: no torque rather than a poisoned one.
-    let active = hold_cap > 0.0 && s.dt > 0.0;
-    if !active {
-        return DVec3::ZERO;
+    if !(hold_cap > 0.0) {
+        return viscous;
     }
-    let inertia_contact = 1.4 * s.mass * s.radius * s.radius;
     let drive = s.mass * s.radius * n.cross(s.gravity);
-    let needed = -inertia_contact / s.dt * rolling - drive;
+    let needed = -inertia_contact / s.dt * rolling - drive - viscous;
     let needed_len = needed.length();
-    if needed_len <= hold_cap {
-        return needed;
-    }
-    if at_rest {
+    let coulomb = if needed_len <= hold_cap {
+        needed
+    } else if at_rest {
         // Breaking away: against the drive, with the rolling value.
         cap / needed_len * needed
     } else {
         -cap / rolling_len * rolling
-    }
+    };
+    coulomb + viscous
 }

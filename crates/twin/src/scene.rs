@@ -172,6 +172,13 @@ impl Scene {
         body.reset_torques(true);
     }
 
+    /// Sets the ball's linear [m/s] and angular [rad/s] velocity (world frame).
+    pub fn set_ball_velocity(&mut self, linvel: DVec3, angvel: DVec3) {
+        let body = &mut self.bodies[self.ball];
+        body.set_linvel(to_vec(linvel), true);
+        body.set_angvel(to_vec(angvel), true);
+    }
+
     /// Replaces the user torque on the ball for the coming step (Rapier keeps user torques
     /// until reset, so it is reset every step).
     pub fn set_ball_torque(&mut self, torque: DVec3) {

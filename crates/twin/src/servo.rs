@@ -5,6 +5,11 @@
 //! the rated speed (0.2 s/60°, §4.1). Its dead band: while the target is within ±half the
 //! dead band width of the arm, the motor is off, so the arm does not start for small command
 //! changes and stops as soon as it gets inside the band, short of the exact target.
+//!
+//! Gear backlash sits between the gear train the position loop turns and the arm the rod
+//! hangs on: the arm stays put until the gears have crossed the play, then follows them half
+//! the play behind (the classic backlash operator). A reversal therefore loses the whole play
+//! before the arm turns back.
 
 use crate::params::ServoParams;
 
@@ -17,7 +22,9 @@ pub struct Servo {
     max_speed: f64,
     half_band_rad: f64,
     lag_s: f64,
+    half_play_rad: f64,
     angle: f64,
+    arm: f64,
     target: f64,
     speed: f64,
 }
@@ -32,10 +39,12 @@ impl Servo {
             neutral_us: params.neutral_us[axis],
             us_per_rad,
             travel,
-            max_speed: params.max_speed_rad_s,
-            half_band_rad: 0.5 * params.deadband_us / us_per_rad,
-            lag_s: params.lag_s,
+            max_speed: params.max_speed_rad_s.of(axis),
+            half_band_rad: 0.5 * params.deadband_us.of(axis) / us_per_rad,
+            lag_s: params.lag_s.of(axis),
+            half_play_rad: 0.5 * params.backlash_deg.of(axis).to_radians(),
             angle,
+            arm: angle,
             target: angle,
             speed: 0.0,
         }
@@ -59,6 +68,7 @@ impl Servo {
     /// Puts the arm at `angle_rad` at rest, with that angle as the target.
     pub fn set_now(&mut self, angle_rad: f64) {
         self.angle = angle_rad.clamp(self.travel[0], self.travel[1]);
+        self.arm = self.angle;
         self.target = self.angle;
         self.speed = 0.0;
     }
@@ -82,10 +92,28 @@ impl Servo {
         }
         self.angle = (self.angle + delta).clamp(self.travel[0], self.travel[1]);
         self.speed = delta / dt;
+        self.take_up_play();
     }
 
-    /// Arm angle [rad].
+    /// The backlash operator: the arm moves only when the gears push it at either end of the
+    /// play.
+    fn take_up_play(&mut self) {
+        let lead = self.angle - self.arm;
+        if lead > self.half_play_rad {
+            self.arm = self.angle - self.half_play_rad;
+        } else if lead < -self.half_play_rad {
+            self.arm = self.angle + self.half_play_rad;
+        }
+    }
+
+    /// Arm angle [rad]: what the rod and the plate see (the gear angle less the backlash).
     pub fn angle(&self) -> f64 {
+        self.arm
+    }
+
+    /// Angle of the gear train the position loop turns [rad] (equals [`Servo::angle`]
+    /// without backlash).
+    pub fn gear_angle(&self) -> f64 {
         self.angle
     }
 

@@ -283,3 +283,68 @@ fn level_error_rolls_the_ball_like_a_tilt() {
         );
     }
 }
+
+/// Viscous rolling resistance, level plate, μ_r = 0: a ball set rolling at 0.1 m/s slows as
+/// v₀ e^(−c t) on either axis, within 1 %.
+#[test]
+fn viscous_rolling_resistance_decays_the_speed_exponentially() {
+    let mut p = frictionless();
+    p.ball.viscous_rolling_s = 0.5;
+    let c = p.ball.viscous_rolling_s;
+    for axis in 0..2 {
+        // From 0.1 m before the centre, inwards: it covers (v₀/c)(1 − e^(−2c)) = 0.126 m in 2 s.
+        let mut start = [0.0, 0.0];
+        start[axis] = -0.1;
+        let mut plant = Plant::new(&p, start, 1).unwrap();
+        let mut v0 = [0.0, 0.0];
+        v0[axis] = 0.1;
+        plant.launch_ball(v0);
+        let truths = hold(&mut plant, 2000);
+        let mut worst: f64 = 0.0;
+        for s in truths.iter().skip(10) {
+            let expected = 0.1 * (-c * s.t).exp();
+            worst = worst.max((s.ball_plate_vel[axis] / expected - 1.0).abs());
+        }
+        eprintln!("measured: axis {axis}: viscous decay, worst |v/v_closed − 1| = {worst:.2e}");
+        assert!(worst < 0.01, "axis {axis}: {worst}");
+    }
+}
+
+/// Viscous rolling resistance on a fixed tilt from rest: v(t) = v_∞ (1 − e^(−c t)) with the
+/// terminal speed v_∞ = (5/7) g sin Φ / c, within 1 %.
+#[test]
+fn viscous_rolling_resistance_reaches_the_terminal_speed() {
+    let mut p = frictionless();
+    p.ball.viscous_rolling_s = 4.0;
+    p.plate.width_m = 2.0;
+    p.plate.height_m = 2.0;
+    let c = p.ball.viscous_rolling_s;
+    for (axis, deg) in [(0, 1.0f64), (1, 2.0)] {
+        let mut plant = Plant::new(&p, [0.0, 0.0], 1).unwrap();
+        let mut tilt = [0.0, 0.0];
+        tilt[axis] = deg.to_radians();
+        let mut start = [0.0, 0.0];
+        start[axis] = -0.8;
+        plant.override_plate_tilt(Some(tilt));
+        plant.place_ball(start);
+        let truths = hold(&mut plant, 1500);
+        let terminal = five_sevenths_g(&p) * deg.to_radians().sin() / c;
+        let last = truths.last().unwrap();
+        let expected_end = terminal * (1.0 - (-c * last.t).exp());
+        let ratio = last.ball_plate_vel[axis] / expected_end;
+        eprintln!(
+            "measured: axis {axis} {deg}°: v(1.5 s) / closed form − 1 = {:.2e}, v_∞ = {terminal:.4} m/s",
+            ratio - 1.0
+        );
+        assert!((ratio - 1.0).abs() < 0.01, "axis {axis}: ratio {ratio}");
+        for s in truths.iter().skip(100) {
+            let expected = terminal * (1.0 - (-c * s.t).exp());
+            assert!(
+                (s.ball_plate_vel[axis] / expected - 1.0).abs() < 0.01,
+                "axis {axis} at {} s: {} vs {expected}",
+                s.t,
+                s.ball_plate_vel[axis]
+            );
+        }
+    }
+}

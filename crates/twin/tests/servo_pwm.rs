@@ -3,7 +3,7 @@
 mod common;
 
 use ballplate_twin::pwm::compare_from_pulse_us;
-use ballplate_twin::{Plant, PlantParams, Truth};
+use ballplate_twin::{PerAxis, Plant, PlantParams, Truth};
 
 /// Steps the plant one physics step at a time, writing `compare` every step.
 fn drive(plant: &mut Plant, compare: [u16; 2], steps: usize) -> Vec<Truth> {
@@ -40,8 +40,8 @@ fn command_waits_for_the_next_pwm_frame() {
 #[test]
 fn servo_step_moves_at_the_rate_limit_and_stops_inside_the_dead_band() {
     let p = PlantParams::default();
-    let rate = p.servo.max_speed_rad_s;
-    let half_band = 0.5 * p.servo.deadband_us / p.servo.us_per_degree;
+    let rate = p.servo.max_speed_rad_s.of(0);
+    let half_band = 0.5 * p.servo.deadband_us.of(0) / p.servo.us_per_degree;
     for (axis, compare) in [(0usize, [1250u16, 1100]), (1, [1150, 1000])] {
         let mut plant = Plant::new(&p, [0.0, 0.0], 1).unwrap();
         let truths = drive(&mut plant, compare, 200);
@@ -137,22 +137,91 @@ fn pulses_are_clamped_to_the_servo_range() {
 #[test]
 fn servo_lag_slows_the_approach_and_stops_inside_the_band() {
     let mut p = PlantParams::default();
-    p.servo.lag_s = 0.02;
-    let half_band = (0.5 * p.servo.deadband_us / p.servo.us_per_degree).to_radians();
+    p.servo.lag_s = PerAxis::both(0.02);
+    let half_band = (0.5 * p.servo.deadband_us.of(0) / p.servo.us_per_degree).to_radians();
     let mut plant = Plant::new(&p, [0.0, 0.0], 1).unwrap();
     let truths = drive(&mut plant, [1250, 1100], 400);
     let angle: Vec<f64> = truths.iter().map(|s| s.servo_angle[0]).collect();
     let target = 10f64.to_radians();
     let speeds: Vec<f64> = angle.windows(2).map(|w| (w[1] - w[0]) / 1e-3).collect();
-    let rate = p.servo.max_speed_rad_s;
+    let rate = p.servo.max_speed_rad_s.of(0);
     assert!(speeds.iter().all(|s| *s <= rate + 1e-9));
     // Far from the target it runs at the rate limit; near it the speed is error/τ.
     assert!(speeds.iter().any(|s| (s - rate).abs() < 1e-9));
     let k = angle
         .iter()
-        .position(|a| target - a < 0.5 * rate * p.servo.lag_s)
+        .position(|a| target - a < 0.5 * rate * p.servo.lag_s.of(0))
         .unwrap();
     assert!(speeds[k] < rate, "no slow-down near the target");
     let last = *angle.last().unwrap();
     assert!((target - last).abs() <= half_band + 1e-12);
+}
+
+/// Gear backlash on a reversing command: after a move the arm trails the gears by half the
+/// play; when the command reverses, the arm stays put until the gears have crossed the whole
+/// play, then follows half the play behind on the other side.
+#[test]
+fn backlash_holds_the_arm_through_the_play_on_reversal() {
+    let mut p = PlantParams::default();
+    p.servo.deadband_us = PerAxis::both(0.0);
+    p.servo.backlash_deg = PerAxis([1.0, 0.0]);
+    let play = 1f64.to_radians();
+    let rate = p.servo.max_speed_rad_s.of(0);
+    let mut plant = Plant::new(&p, [0.0, 0.0], 1).unwrap();
+    // Out to +10° (1250 µs), then back to 0° (1150 µs).
+    let out = drive(&mut plant, [1250, 1100], 200);
+    let arm_out = out.last().unwrap().servo_angle[0];
+    assert!(
+        (arm_out - (10f64.to_radians() - 0.5 * play)).abs() < 1e-9,
+        "after the move out the arm sits half the play behind: {}°",
+        arm_out.to_degrees()
+    );
+    // y has no play: it follows exactly.
+    assert_eq!(out.last().unwrap().servo_angle[1], 0.0);
+    let back = drive(&mut plant, [1150, 1100], 200);
+    let arm: Vec<f64> = back.iter().map(|s| s.servo_angle[0]).collect();
+    // The command latches within one 20 ms frame; the gears then need play / rate to cross
+    // the play, during which the arm does not move.
+    let first_move = arm.iter().position(|a| *a != arm_out).unwrap();
+    let held_s = first_move as f64 * 1e-3;
+    let crossing_s = play / rate;
+    assert!(
+        held_s >= crossing_s - 1e-3 && held_s <= 0.020 + crossing_s + 2e-3,
+        "arm held {held_s} s; crossing the play takes {crossing_s} s"
+    );
+    let arm_back = *arm.last().unwrap();
+    assert!(
+        (arm_back - 0.5 * play).abs() < 1e-9,
+        "after the reversal the arm stops half the play short of 0°: {}°",
+        arm_back.to_degrees()
+    );
+    // The dead zone is the play: a command change smaller than the play does not move the arm.
+    let small = drive(&mut plant, [1155, 1100], 200);
+    assert!(small.iter().all(|s| s.servo_angle[0] == arm_back));
+}
+
+/// Per-axis servo settings: a slower x servo and a faster y servo move at their own rates.
+#[test]
+fn servo_settings_may_differ_between_the_axes() {
+    let mut p = PlantParams::default();
+    p.servo.max_speed_rad_s = PerAxis([2.0, 4.0]);
+    p.servo.deadband_us = PerAxis([0.0, 0.0]);
+    let mut plant = Plant::new(&p, [0.0, 0.0], 1).unwrap();
+    let truths = drive(&mut plant, [1250, 1200], 60);
+    for (axis, rate) in [(0, 2.0), (1, 4.0)] {
+        let a: Vec<f64> = truths.iter().map(|s| s.servo_angle[axis]).collect();
+        let moving: Vec<f64> = a
+            .windows(2)
+            .map(|w| w[1] - w[0])
+            .filter(|d| *d != 0.0)
+            .collect();
+        assert!(moving.len() > 10);
+        for d in &moving[..moving.len() - 1] {
+            assert!(
+                (d / 1e-3 - rate).abs() < 1e-9,
+                "axis {axis}: {} rad/s",
+                d / 1e-3
+            );
+        }
+    }
 }
