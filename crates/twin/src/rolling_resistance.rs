@@ -90,7 +90,7 @@ pub fn torque(s: &RollingState) -> DVec3 {
     } else {
         cap
     };
-    if !(hold_cap > 0.0) {
+    if hold_cap.is_nan() || hold_cap <= 0.0 {
         return viscous;
     }
     let drive = s.mass * s.radius * n.cross(s.gravity);

@@ -23,7 +23,7 @@ pub struct Servo {
     half_band_rad: f64,
     lag_s: f64,
     half_play_rad: f64,
-    angle: f64,
+    gear: f64,
     arm: f64,
     target: f64,
     speed: f64,
@@ -43,7 +43,7 @@ impl Servo {
             half_band_rad: 0.5 * params.deadband_us.of(axis) / us_per_rad,
             lag_s: params.lag_s.of(axis),
             half_play_rad: 0.5 * params.backlash_deg.of(axis).to_radians(),
-            angle,
+            gear: angle,
             arm: angle,
             target: angle,
             speed: 0.0,
@@ -67,15 +67,15 @@ impl Servo {
 
     /// Puts the arm at `angle_rad` at rest, with that angle as the target.
     pub fn set_now(&mut self, angle_rad: f64) {
-        self.angle = angle_rad.clamp(self.travel[0], self.travel[1]);
-        self.arm = self.angle;
-        self.target = self.angle;
+        self.gear = angle_rad.clamp(self.travel[0], self.travel[1]);
+        self.arm = self.gear;
+        self.target = self.gear;
         self.speed = 0.0;
     }
 
     /// Moves the arm for `dt` seconds.
     pub fn step(&mut self, dt: f64) {
-        let err = self.target - self.angle;
+        let err = self.target - self.gear;
         if err.abs() <= self.half_band_rad {
             self.speed = 0.0;
             return;
@@ -90,7 +90,7 @@ impl Servo {
         if delta.abs() > err.abs() {
             delta = err;
         }
-        self.angle = (self.angle + delta).clamp(self.travel[0], self.travel[1]);
+        self.gear = (self.gear + delta).clamp(self.travel[0], self.travel[1]);
         self.speed = delta / dt;
         self.take_up_play();
     }
@@ -98,11 +98,11 @@ impl Servo {
     /// The backlash operator: the arm moves only when the gears push it at either end of the
     /// play.
     fn take_up_play(&mut self) {
-        let lead = self.angle - self.arm;
+        let lead = self.gear - self.arm;
         if lead > self.half_play_rad {
-            self.arm = self.angle - self.half_play_rad;
+            self.arm = self.gear - self.half_play_rad;
         } else if lead < -self.half_play_rad {
-            self.arm = self.angle + self.half_play_rad;
+            self.arm = self.gear + self.half_play_rad;
         }
     }
 
@@ -114,7 +114,7 @@ impl Servo {
     /// Angle of the gear train the position loop turns [rad] (equals [`Servo::angle`]
     /// without backlash).
     pub fn gear_angle(&self) -> f64 {
-        self.angle
+        self.gear
     }
 
     /// Target arm angle [rad] from the latest latched pulse.
