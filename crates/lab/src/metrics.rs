@@ -19,6 +19,12 @@
 //! - **Dropouts / rejected**: panel samples that read no touch, and samples the jump filter
 //!   dropped, summed over the run.
 //! - **Control effort**: Σ |Δu| per axis in degrees (total variation of the servo-arm command).
+//! - **Envelope ratio**, per axis: for each step, the largest |e| of the true position in the
+//!   last third of its hold over the largest |e| in the middle third (steps whose middle third
+//!   stays inside the band are left out: nothing oscillates there); the median over the
+//!   steps. Below 1 an oscillation fades within a hold, above 1 it grows (the paper's PI:
+//!   "slowly fading huge oscillations"). NaN when no step has an oscillation to measure.
+//! - **Completed**: the run reached its planned end (the ball stayed on the plate).
 
 use crate::trace::TraceRow;
 use serde::Serialize;
@@ -70,11 +76,17 @@ pub struct Metrics {
     /// Mean |e| over the last 2 s before each change (and the end), mm: the steady-state
     /// error a P or PD controller leaves.
     pub steady_error_mm: Xy<f64>,
+    /// Median over the steps of (peak |e| in the last third of a hold) / (peak |e| in its
+    /// middle third): < 1 fading, > 1 growing; NaN without an oscillation to measure.
+    pub envelope_ratio: Xy<f64>,
+    /// The run reached its planned end.
+    pub completed: bool,
 }
 
-/// Computes the metrics of a run. `changes` are the set-point change times (s).
-pub fn compute(rows: &[TraceRow], changes: &[f64], s: &MetricSettings) -> Metrics {
-    let axis = |n: usize| -> (f64, Vec<Option<f64>>, f64, f64, f64) {
+/// Computes the metrics of a run. `changes` are the set-point change times (s); `completed`
+/// says whether the run reached its planned end.
+pub fn compute(rows: &[TraceRow], changes: &[f64], s: &MetricSettings, completed: bool) -> Metrics {
+    let axis = |n: usize| -> (f64, Vec<Option<f64>>, f64, f64, f64, f64) {
         let ise = rows
             .iter()
             .map(|r| {
@@ -89,6 +101,7 @@ pub fn compute(rows: &[TraceRow], changes: &[f64], s: &MetricSettings) -> Metric
         let mut settling = Vec::new();
         let mut overshoot: f64 = 0.0;
         let mut steady = Vec::new();
+        let mut envelope = Vec::new();
         let end_t = rows.last().map_or(0.0, |r| r.t + 1e-9);
         // This axis's steps: changes that move it by more than the band. Smaller ones (the
         // other axis's steps, a trajectory's updates such as a circle's) are nothing to settle
@@ -132,7 +145,24 @@ pub fn compute(rows: &[TraceRow], changes: &[f64], s: &MetricSettings) -> Metric
             if !tail.is_empty() {
                 steady.push(tail.iter().sum::<f64>() / tail.len() as f64);
             }
+            let third = (t1 - t0) / 3.0;
+            let peak = |a: f64, b: f64| {
+                seg.iter()
+                    .filter(|r| r.t >= a && r.t < b)
+                    .map(|r| err(r).abs())
+                    .fold(0.0, f64::max)
+            };
+            let middle = peak(t0 + third, t0 + 2.0 * third);
+            if middle > s.band_m {
+                envelope.push(peak(t0 + 2.0 * third, t1) / middle);
+            }
         }
+        envelope.sort_by(f64::total_cmp);
+        let envelope_median = match envelope.len() {
+            0 => f64::NAN,
+            k if k % 2 == 1 => envelope[k / 2],
+            k => 0.5 * (envelope[k / 2 - 1] + envelope[k / 2]),
+        };
         let effort = rows
             .windows(2)
             .map(|w| (w[1].u_cmd[n] - w[0].u_cmd[n]).abs().to_degrees())
@@ -142,10 +172,17 @@ pub fn compute(rows: &[TraceRow], changes: &[f64], s: &MetricSettings) -> Metric
         } else {
             steady.iter().sum::<f64>() / steady.len() as f64
         };
-        (ise, settling, overshoot, effort, steady_mean)
+        (
+            ise,
+            settling,
+            overshoot,
+            effort,
+            steady_mean,
+            envelope_median,
+        )
     };
-    let (ise_x, set_x, os_x, eff_x, ss_x) = axis(0);
-    let (ise_y, set_y, os_y, eff_y, ss_y) = axis(1);
+    let (ise_x, set_x, os_x, eff_x, ss_x, env_x) = axis(0);
+    let (ise_y, set_y, os_y, eff_y, ss_y, env_y) = axis(1);
     let (stalls, stalled_s) = count_stalls(rows, s);
     Metrics {
         ise: Xy { x: ise_x, y: ise_y },
@@ -161,6 +198,8 @@ pub fn compute(rows: &[TraceRow], changes: &[f64], s: &MetricSettings) -> Metric
         rejected_samples: rows.iter().map(|r| u64::from(r.rejected)).sum(),
         control_effort_deg: Xy { x: eff_x, y: eff_y },
         steady_error_mm: Xy { x: ss_x, y: ss_y },
+        envelope_ratio: Xy { x: env_x, y: env_y },
+        completed,
     }
 }
 
@@ -267,7 +306,7 @@ mod tests {
         // 40 mm step, 3 mm band: e(t) = 40 e^{−t/τ} ≤ 3 ⇒ t = τ ln(40/3) = 1.295 s for τ = 0.5,
         // discretised at 50 ms (so within one sample).
         let r = rows(0.5, &[(0.0, [0.04, 0.0]), (10.0, [0.0, 0.0])], 20.0);
-        let m = compute(&r, &[0.0, 10.0], &MetricSettings::default());
+        let m = compute(&r, &[0.0, 10.0], &MetricSettings::default(), true);
         let each = &m.settling_each_s.x;
         assert_eq!(each.len(), 2);
         for t in each {
@@ -291,7 +330,7 @@ mod tests {
                 ..Default::default()
             })
             .collect();
-        let m = compute(&r, &[0.0], &MetricSettings::default());
+        let m = compute(&r, &[0.0], &MetricSettings::default(), true);
         assert!((m.ise.x - 20.0).abs() < 1e-9);
         assert_eq!(m.ise.y, 0.0);
     }
@@ -308,7 +347,7 @@ mod tests {
                 ..Default::default()
             })
             .collect();
-        let m = compute(&r, &[0.0], &MetricSettings::default());
+        let m = compute(&r, &[0.0], &MetricSettings::default(), true);
         assert_eq!(m.settling_each_s.x, vec![None]);
         assert!(m.settling_s.x.is_none());
         assert_eq!(m.stalls, 1);
@@ -323,7 +362,7 @@ mod tests {
         for row in r.iter_mut().take(10) {
             row.true_vel = [0.0, 0.0];
         }
-        let m = compute(&r, &[0.0], &MetricSettings::default());
+        let m = compute(&r, &[0.0], &MetricSettings::default(), true);
         assert_eq!(m.stalls, 0);
     }
 
@@ -338,17 +377,46 @@ mod tests {
             })
             .collect();
         let changes: Vec<f64> = r.iter().skip(1).map(|row| row.t).collect();
-        let m = compute(&r, &changes, &MetricSettings::default());
+        let m = compute(&r, &changes, &MetricSettings::default(), true);
         assert!(m.settling_each_s.x.is_empty());
         assert_eq!(m.overshoot_pct.x, 0.0);
         assert!(m.ise.x > 0.0);
+    }
+
+    /// A damped and a growing oscillation about a held set-point: e = A e^(σ t) cos(ω t). The
+    /// ratio of the last third's peak to the middle third's is about e^(σ T/3).
+    #[test]
+    fn envelope_ratio_tells_fading_from_growing() {
+        for sigma in [-0.1f64, 0.1] {
+            let r: Vec<TraceRow> = (0..200)
+                .map(|k| {
+                    let t = k as f64 * 0.05;
+                    let e = 0.03 * (sigma * t).exp() * (2.0 * t).cos();
+                    TraceRow {
+                        t,
+                        setpoint: [0.02, 0.0],
+                        true_pos: [0.02 + e, 0.0],
+                        filtered_pos: [0.02 + e, 0.0],
+                        ..Default::default()
+                    }
+                })
+                .collect();
+            let m = compute(&r, &[0.0], &MetricSettings::default(), true);
+            let expected = (sigma * 10.0 / 3.0).exp();
+            assert!(
+                (m.envelope_ratio.x / expected - 1.0).abs() < 0.1,
+                "σ = {sigma}: {} vs {expected}",
+                m.envelope_ratio.x
+            );
+            assert!(m.envelope_ratio.y.is_nan());
+        }
     }
 
     #[test]
     fn overshoot_percent() {
         let mut r = rows(0.3, &[(0.0, [0.04, 0.0])], 6.0);
         r[30].true_pos[0] = 0.044; // 4 mm past a 40 mm step
-        let m = compute(&r, &[0.0], &MetricSettings::default());
+        let m = compute(&r, &[0.0], &MetricSettings::default(), true);
         assert!((m.overshoot_pct.x - 10.0).abs() < 1e-9);
     }
 }

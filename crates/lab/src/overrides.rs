@@ -2,7 +2,12 @@
 //! (`plant.ball.rolling_resistance=0.002`) before it is validated, so an override is checked
 //! exactly as the same line in the scene file would be. Sweeps use them for their grid points;
 //! `ballplate run --set` and `ballplate replay --set` for a one-off variant of a scene or of
-//! the whole paper.
+//! the whole paper; `--plant FILE` applies every key of a plant fragment (what `ballplate
+//! calibrate` writes) the same way.
+//!
+//! A key may end in an index, `plant.plate.level_error_rad[1]=0.002`, to replace one
+//! component of an array (a per-axis setting written as one number for both axes is spread to
+//! [x, y] first); the other components keep the scene's value or the default.
 
 use crate::scene::{Scene, SceneError, toml_error};
 use std::path::Path;
@@ -35,6 +40,7 @@ pub fn parse(text: &str) -> Result<Override, String> {
         ));
     }
     let value = value.trim();
+    split_index(key)?;
     let value = match toml::from_str::<toml::Table>(&format!("v = {value}")) {
         Ok(mut t) => t.remove("v").unwrap_or(toml::Value::String(value.into())),
         Err(_) => toml::Value::String(value.into()),
@@ -51,7 +57,14 @@ pub fn parse_scene(text: &str, path: &Path, overrides: &[Override]) -> Result<Sc
     if overrides.is_empty() {
         return Scene::parse(text, path);
     }
-    let mut table: toml::Table = toml::from_str(text).map_err(|e| toml_error(text, path, &e))?;
+    let mut table: toml::Table = if overrides.iter().any(|o| o.key.ends_with(']')) {
+        // An indexed key changes one component of an array the file may not spell out:
+        // start from the scene with every default written.
+        let full = Scene::parse(text, path)?.to_toml()?;
+        toml::from_str(&full).map_err(|e| toml_error(&full, path, &e))?
+    } else {
+        toml::from_str(text).map_err(|e| toml_error(text, path, &e))?
+    };
     for o in overrides {
         set_key(&mut table, &o.key, o.value.clone())
             .map_err(|m| SceneError(format!("{}: key {}: {m}", path.display(), o.key)))?;
@@ -88,8 +101,76 @@ pub fn load_scene(path: &Path, overrides: &[Override]) -> Result<Scene, SceneErr
     parse_scene(&text, path, overrides)
 }
 
-/// Sets a dotted key (`plant.ball.mass_kg`) in a TOML table, creating tables on the way.
+/// Reads a plant fragment (a TOML file holding only a `[plant]` table, as `ballplate
+/// calibrate` writes it) as one override per key, in file order.
+pub fn load_plant_file(path: &Path) -> Result<Vec<Override>, SceneError> {
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        SceneError(format!(
+            "{}: cannot read the plant file: {e}",
+            path.display()
+        ))
+    })?;
+    plant_overrides(&text).map_err(|m| SceneError(format!("{}: {m}", path.display())))
+}
+
+/// The overrides of a plant fragment's text (see [`load_plant_file`]).
+pub fn plant_overrides(text: &str) -> Result<Vec<Override>, String> {
+    let table: toml::Table = toml::from_str(text).map_err(|e| {
+        let line = e
+            .span()
+            .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
+        let msg = e.message().trim().replace('\n', " ");
+        match line {
+            Some(l) => format!("line {l}: {msg}"),
+            None => msg,
+        }
+    })?;
+    let mut out = Vec::new();
+    for (key, value) in table {
+        match value {
+            toml::Value::Table(t) if key == "plant" => flatten("plant", t, &mut out),
+            _ => {
+                return Err(format!(
+                    "key {key}: a plant file holds only plant.* keys (a [plant] table)"
+                ));
+            }
+        }
+    }
+    if out.is_empty() {
+        return Err("holds no plant.* key".into());
+    }
+    Ok(out)
+}
+
+fn flatten(prefix: &str, table: toml::Table, out: &mut Vec<Override>) {
+    for (k, v) in table {
+        let key = format!("{prefix}.{k}");
+        match v {
+            toml::Value::Table(t) => flatten(&key, t, out),
+            value => out.push(Override { key, value }),
+        }
+    }
+}
+
+/// Splits `name[i]` into (`name`, Some(i)); a key without an index gives None.
+fn split_index(key: &str) -> Result<(&str, Option<usize>), String> {
+    let Some(open) = key.find('[') else {
+        return Ok((key, None));
+    };
+    let index = key[open + 1..]
+        .strip_suffix(']')
+        .and_then(|i| i.parse::<usize>().ok())
+        .ok_or_else(|| format!("`{key}`: an index must read NAME[N], e.g. level_error_rad[1]"))?;
+    if key[..open].is_empty() || key[..open].ends_with('.') {
+        return Err(format!("`{key}`: the index must follow a key name"));
+    }
+    Ok((&key[..open], Some(index)))
+}
+
+/// Sets a dotted key (`plant.ball.mass_kg`, or one component: `plant.servo.lag_s[1]`) in a
+/// TOML table, creating tables on the way.
 fn set_key(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), String> {
+    let (key, index) = split_index(key)?;
     let mut parts: Vec<&str> = key.split('.').collect();
     let last = parts.pop().filter(|s| !s.is_empty()).ok_or("is empty")?;
     let mut t = table;
@@ -101,7 +182,24 @@ fn set_key(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<(),
             .as_table_mut()
             .ok_or_else(|| format!("{p} is not a table"))?;
     }
-    t.insert(last.to_string(), value);
+    let Some(i) = index else {
+        t.insert(last.to_string(), value);
+        return Ok(());
+    };
+    let current = t
+        .get_mut(last)
+        .ok_or_else(|| format!("{last} is not a key of this table, so [{i}] names nothing"))?;
+    if !current.is_array() {
+        // A per-axis setting written as one number: spread it to [x, y] first.
+        let both = current.clone();
+        *current = toml::Value::Array(vec![both.clone(), both]);
+    }
+    let array = current.as_array_mut().ok_or("is not an array")?;
+    let len = array.len();
+    let slot = array
+        .get_mut(i)
+        .ok_or_else(|| format!("index {i} is out of range (the array has {len} values)"))?;
+    *slot = value;
     Ok(())
 }
 
@@ -120,6 +218,36 @@ mod tests {
         assert_eq!(o.value.as_array().map(Vec::len), Some(2));
         let o = parse("filters.averaging=median").unwrap();
         assert_eq!(o.value, toml::Value::String("median".into()));
+    }
+
+    #[test]
+    fn an_index_replaces_one_component() {
+        let path = Path::new("base.toml");
+        let s = parse_scene(
+            BASE,
+            path,
+            &[parse("plant.plate.level_error_rad[1]=0.002").unwrap()],
+        )
+        .unwrap();
+        assert_eq!(s.plant.plate.level_error_rad, [0.0, 0.002]);
+        // A per-axis scalar spreads to both axes, then one changes.
+        let s = parse_scene(
+            "[controller]\npreset = \"mpc3\"\n[plant.servo]\nlag_s = 0.01\n",
+            path,
+            &[parse("plant.servo.lag_s[0]=0.03").unwrap()],
+        )
+        .unwrap();
+        assert_eq!(s.plant.servo.lag_s.0, [0.03, 0.01]);
+        let e = parse_scene(
+            BASE,
+            path,
+            &[parse("plant.plate.level_error_rad[2]=0.0").unwrap()],
+        )
+        .unwrap_err()
+        .0;
+        assert!(e.contains("out of range"), "{e}");
+        assert!(parse("plant.servo.lag_s[x]=1").is_err());
+        assert!(parse("[0]=1").is_err());
     }
 
     #[test]

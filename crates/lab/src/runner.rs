@@ -168,7 +168,7 @@ pub fn run_on(scene: &Scene, seed: Option<u64>, backend: Backend) -> Result<RunR
     for (row, flag) in trace.iter_mut().zip(flags) {
         row.stalled = flag;
     }
-    let metrics = metrics::compute(&trace, &changes, &settings);
+    let metrics = metrics::compute(&trace, &changes, &settings, end == End::Completed);
     Ok(RunResult {
         scene: scene.name.clone(),
         controller: controller_name,

@@ -47,8 +47,13 @@ pub struct SweepPoint {
 }
 
 /// Reads a sweep file and expands its grid into validated scenes. `shard` = (i, n) keeps the
-/// points whose index is i modulo n.
-pub fn load(path: &Path, shard: (usize, usize)) -> Result<Vec<SweepPoint>, SceneError> {
+/// points whose index is i modulo n. `base` overrides (a `--plant` file) apply to every point
+/// before its grid values.
+pub fn load(
+    path: &Path,
+    shard: (usize, usize),
+    base: &[Override],
+) -> Result<Vec<SweepPoint>, SceneError> {
     let err = |m: String| SceneError(format!("{}: {m}", path.display()));
     let text = std::fs::read_to_string(path)
         .map_err(|e| err(format!("cannot read the sweep file: {e}")))?;
@@ -77,7 +82,7 @@ pub fn load(path: &Path, shard: (usize, usize)) -> Result<Vec<SweepPoint>, Scene
     for index in (0..combos).filter(|i| i % shard.1 == shard.0) {
         let mut rest = index / seeds.len();
         let seed = seeds[index % seeds.len()];
-        let mut overrides = Vec::new();
+        let mut overrides = base.to_vec();
         for v in &sweep.vary {
             overrides.push(Override {
                 key: v.key.clone(),
@@ -86,7 +91,7 @@ pub fn load(path: &Path, shard: (usize, usize)) -> Result<Vec<SweepPoint>, Scene
             rest /= v.values.len();
         }
         let mut scene = overrides::parse_scene(&base_text, &base_path, &overrides)?;
-        let values = overrides
+        let values = overrides[base.len()..]
             .iter()
             .map(|o| (o.key.clone(), o.value.to_string()))
             .collect();
@@ -131,7 +136,7 @@ mod tests {
             "s.toml",
             "scene = \"base.toml\"\nseeds = [1, 2]\n[[vary]]\nkey = \"plant.ball.rolling_resistance\"\nvalues = [0.0, 0.001, 0.002]\n[[vary]]\nkey = \"controller.preset\"\nvalues = [\"lqr2\", \"lqr3\"]\n",
         );
-        let all = load(&s, (0, 1)).unwrap();
+        let all = load(&s, (0, 1), &[]).unwrap();
         assert_eq!(all.len(), 12);
         let mus: Vec<f64> = all
             .iter()
@@ -142,8 +147,8 @@ mod tests {
             all.iter()
                 .any(|p| p.scene.controller.preset == "lqr3" && p.seed == 2)
         );
-        let a = load(&s, (0, 2)).unwrap();
-        let b = load(&s, (1, 2)).unwrap();
+        let a = load(&s, (0, 2), &[]).unwrap();
+        let b = load(&s, (1, 2), &[]).unwrap();
         assert_eq!(a.len() + b.len(), 12);
         assert!(a.iter().all(|p| p.index % 2 == 0) && b.iter().all(|p| p.index % 2 == 1));
     }
@@ -157,7 +162,7 @@ mod tests {
             "s.toml",
             "scene = \"base.toml\"\n[[vary]]\nkey = \"plant.ball.mas_kg\"\nvalues = [0.1]\n",
         );
-        let e = load(&s, (0, 1)).unwrap_err().0;
+        let e = load(&s, (0, 1), &[]).unwrap_err().0;
         assert!(e.contains("mas_kg"), "{e}");
     }
 }

@@ -2,6 +2,21 @@
 //! figures plus the plant's ground truth. The recorder (`ballplate-record`) writes it as
 //! `.rrd` and CSV.
 
+/// The run CSV's header line, without the line end: the schema `ballplate-record` writes a
+/// trace in (positions mm, angles degrees), which `ballplate calibrate` reads back as recorded
+/// trajectories and a rig's logger writes too.
+pub const CSV_HEADER: &str = "t_s,\
+x_sp_mm,y_sp_mm,\
+x_true_mm,y_true_mm,vx_true_mm_s,vy_true_mm_s,\
+x_panel_mm,y_panel_mm,\
+x_filtered_mm,y_filtered_mm,\
+x_kalman_mm,vx_kalman_mm_s,y_kalman_mm,vy_kalman_mm_s,\
+u1_cmd_deg,u2_cmd_deg,u1_actual_deg,u2_actual_deg,\
+compare_x_ticks,compare_y_ticks,\
+tilt_phi_deg,tilt_theta_deg,\
+normal_force_n,dropouts,rejected,displaced,stalled,contact,\
+ball_world_x_m,ball_world_y_m,ball_world_z_m";
+
 /// One control period, sampled at the control tick.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct TraceRow {

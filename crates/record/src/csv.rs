@@ -13,18 +13,8 @@ use ballplate_lab::trace::TraceRow;
 use crate::RecordError;
 use crate::atomic::write_atomically;
 
-/// The header line, without the line end.
-pub const CSV_HEADER: &str = "t_s,\
-x_sp_mm,y_sp_mm,\
-x_true_mm,y_true_mm,vx_true_mm_s,vy_true_mm_s,\
-x_panel_mm,y_panel_mm,\
-x_filtered_mm,y_filtered_mm,\
-x_kalman_mm,vx_kalman_mm_s,y_kalman_mm,vy_kalman_mm_s,\
-u1_cmd_deg,u2_cmd_deg,u1_actual_deg,u2_actual_deg,\
-compare_x_ticks,compare_y_ticks,\
-tilt_phi_deg,tilt_theta_deg,\
-normal_force_n,dropouts,rejected,displaced,stalled,contact,\
-ball_world_x_m,ball_world_y_m,ball_world_z_m";
+/// The header line, without the line end (the schema lives with the trace it writes).
+pub use ballplate_lab::trace::CSV_HEADER;
 
 const MM: f64 = 1000.0;
 

@@ -1,0 +1,64 @@
+//! The hypothesis behind the viscous rolling resistance, tested on the twin: a PI loop around
+//! a double integrator is unstable (s³ + CK s + CK/T_i has no s² term), so the paper's PI can
+//! only fade, as Fig. 7 shows, if the rig damps the ball's speed. With the default lab the PI
+//! ball leaves the plate; a viscous rolling resistance alone keeps it on, and from some c on
+//! its oscillation fades within every hold. The PI verdict follows: it holds only for a
+//! completed run with a shrinking envelope.
+
+use ballplate_lab::overrides::{Override, load_scene};
+use ballplate_lab::verdict::verdicts;
+use ballplate_lab::{End, run};
+
+fn pi_and_pid(c: f64) -> Vec<(String, ballplate_lab::RunResult)> {
+    let o = [Override {
+        key: "plant.ball.viscous_rolling_s".into(),
+        value: toml::Value::Float(c),
+    }];
+    ["fig07_pi", "fig09_pid"]
+        .iter()
+        .map(|n| {
+            let path = ballplate_tests::repo_path(&format!("scenes/paper/{n}.toml"));
+            let r = run(&load_scene(&path, &o).unwrap(), None).unwrap();
+            (r.controller.clone(), r)
+        })
+        .collect()
+}
+
+#[test]
+fn viscous_rolling_resistance_turns_the_escaping_pi_into_a_fading_one() {
+    let mut map = Vec::new();
+    for c in [0.0, 0.5] {
+        let runs = pi_and_pid(c);
+        let pi = &runs[0].1;
+        let env = pi.metrics.envelope_ratio;
+        let named: Vec<_> = runs
+            .iter()
+            .map(|(n, r)| (n.clone(), r.metrics.clone()))
+            .collect();
+        let v = verdicts(&named)
+            .into_iter()
+            .find(|v| v.controller == "pi")
+            .unwrap();
+        eprintln!(
+            "measured: c = {c} 1/s: PI {} at {:.2} s, envelope x {:.2} y {:.2}, verdict {} ({})",
+            pi.end.as_str(),
+            pi.duration_s,
+            env.x,
+            env.y,
+            v.holds,
+            v.measured
+        );
+        map.push((c, pi.end, env, v.holds));
+    }
+    let (_, end0, _, holds0) = map[0];
+    assert_ne!(
+        end0,
+        End::Completed,
+        "the undamped PI should leave the plate"
+    );
+    assert!(!holds0, "a PI that leaves the plate is not 'slowly fading'");
+    let (_, end5, env5, holds5) = map[1];
+    assert_eq!(end5, End::Completed);
+    assert!(env5.x < 1.0 && env5.y < 1.0, "{env5:?}");
+    assert!(holds5);
+}
