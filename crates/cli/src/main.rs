@@ -2,6 +2,7 @@
 //!
 //! Exit codes: 0 success, 2 bad input (scene, arguments), 1 anything else.
 
+mod calibrate_cmd;
 mod design_cmd;
 mod output;
 mod paper;
@@ -45,6 +46,10 @@ enum Command {
         /// (`--set plant.ball.rolling_resistance=0.002`); repeatable.
         #[arg(long = "set", value_name = "KEY=VALUE", value_parser = ballplate_lab::overrides::parse)]
         overrides: Vec<Override>,
+        /// Apply every key of a plant file (`plant.*` only, as `ballplate calibrate` writes
+        /// it) before the `--set` overrides.
+        #[arg(long, value_name = "FILE")]
+        plant: Option<PathBuf>,
         #[arg(long, value_name = "FILE")]
         rrd: Option<PathBuf>,
         #[arg(long, value_name = "FILE")]
@@ -75,6 +80,10 @@ enum Command {
         /// figure keeps its own controller.
         #[arg(long = "set", value_name = "KEY=VALUE", value_parser = ballplate_lab::overrides::parse)]
         overrides: Vec<Override>,
+        /// Apply every key of a plant file (`plant.*` only, as `ballplate calibrate` writes
+        /// it) before the `--set` overrides.
+        #[arg(long, value_name = "FILE")]
+        plant: Option<PathBuf>,
     },
     /// Validate a scene file.
     Check {
@@ -82,6 +91,10 @@ enum Command {
         /// Replace one scene key before validation; repeatable.
         #[arg(long = "set", value_name = "KEY=VALUE", value_parser = ballplate_lab::overrides::parse)]
         overrides: Vec<Override>,
+        /// Apply every key of a plant file (`plant.*` only, as `ballplate calibrate` writes
+        /// it) before the `--set` overrides.
+        #[arg(long, value_name = "FILE")]
+        plant: Option<PathBuf>,
     },
     /// Run a grid of scene variants and seeds; one summary row per run.
     Sweep {
@@ -95,7 +108,49 @@ enum Command {
         shard: (usize, usize),
         #[arg(long)]
         json: bool,
+        /// Replace one key in every point before its grid values; repeatable.
+        #[arg(long = "set", value_name = "KEY=VALUE", value_parser = ballplate_lab::overrides::parse)]
+        overrides: Vec<Override>,
+        /// Apply every key of a plant file (`plant.*` only, as `ballplate calibrate` writes
+        /// it) before the `--set` overrides.
+        #[arg(long, value_name = "FILE")]
+        plant: Option<PathBuf>,
     },
+    /// Fit one plant to a rig's observations (metric targets, recorded runs) and write it as a
+    /// plant file with a report.
+    Calibrate {
+        calibration: PathBuf,
+        #[arg(long, value_name = "DIR", default_value = "out/calibration")]
+        out: PathBuf,
+        /// Parallel evaluations (default: the number of cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Seed of the particle swarm; the same seed gives the same fit.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        #[arg(long)]
+        json: bool,
+        /// Replace one key in every scene of the calibration before the fit; repeatable.
+        #[arg(long = "set", value_name = "KEY=VALUE", value_parser = ballplate_lab::overrides::parse)]
+        overrides: Vec<Override>,
+        /// Apply every key of a plant file (`plant.*` only, as `ballplate calibrate` writes
+        /// it) before the `--set` overrides.
+        #[arg(long, value_name = "FILE")]
+        plant: Option<PathBuf>,
+    },
+}
+
+/// The `--plant` file's keys followed by the `--set` overrides (so `--set` wins).
+fn with_plant(
+    plant: Option<&std::path::Path>,
+    overrides: Vec<Override>,
+) -> Result<Vec<Override>, Failure> {
+    let mut all = match plant {
+        Some(p) => ballplate_lab::overrides::load_plant_file(p).map_err(|e| Failure::input(e.0))?,
+        None => Vec::new(),
+    };
+    all.extend(overrides);
+    Ok(all)
 }
 
 /// An error with its exit code.
@@ -160,35 +215,49 @@ fn main() -> ExitCode {
         Command::Run {
             scene,
             overrides,
+            plant,
             rrd,
             csv,
             seed,
             json,
             pil,
-        } => run_cmd::run(
-            &scene,
-            &overrides,
-            rrd.as_deref(),
-            csv.as_deref(),
-            seed,
-            json,
-            pil,
-        ),
+        } => with_plant(plant.as_deref(), overrides).and_then(|o| {
+            run_cmd::run(&scene, &o, rrd.as_deref(), csv.as_deref(), seed, json, pil)
+        }),
         Command::Replay {
             out,
             json,
             scenes,
             jobs,
             overrides,
-        } => replay_cmd::run(&out, json, scenes.as_deref(), jobs, &overrides),
-        Command::Check { scene, overrides } => run_cmd::check(&scene, &overrides),
+            plant,
+        } => with_plant(plant.as_deref(), overrides)
+            .and_then(|o| replay_cmd::run(&out, json, scenes.as_deref(), jobs, &o)),
+        Command::Check {
+            scene,
+            overrides,
+            plant,
+        } => with_plant(plant.as_deref(), overrides).and_then(|o| run_cmd::check(&scene, &o)),
         Command::Sweep {
             sweep,
             out,
             jobs,
             shard,
             json,
-        } => sweep_cmd::run(&sweep, &out, jobs, shard, json),
+            overrides,
+            plant,
+        } => with_plant(plant.as_deref(), overrides)
+            .and_then(|o| sweep_cmd::run(&sweep, &out, jobs, shard, json, &o)),
+        Command::Calibrate {
+            calibration,
+            out,
+            jobs,
+            seed,
+            json,
+            overrides,
+            plant,
+        } => with_plant(plant.as_deref(), overrides)
+            .and_then(|o| calibrate_cmd::run(&calibration, &out, jobs, seed, json, &o)),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -106,6 +106,7 @@ pub fn run_json(r: &RunResult) -> Value {
         "panel_dropouts": m.panel_dropouts,
         "rejected_samples": m.rejected_samples,
         "control_effort_deg": m.control_effort_deg,
+        "envelope_ratio": m.envelope_ratio,
         "physics_steps": r.physics_steps,
         "wall_s": r.wall_s,
     })

@@ -5,6 +5,7 @@ use crate::Failure;
 use crate::output::write_atomically;
 use crate::parallel;
 use crate::run_cmd::run_json;
+use ballplate_lab::overrides::Override;
 use ballplate_lab::sweep::{SweepPoint, load};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -32,8 +33,9 @@ pub fn run(
     jobs: Option<usize>,
     shard: (usize, usize),
     json: bool,
+    plant: &[Override],
 ) -> Result<(), Failure> {
-    let points = load(path, shard).map_err(|e| Failure::input(e.0))?;
+    let points = load(path, shard, plant).map_err(|e| Failure::input(e.0))?;
     std::fs::create_dir_all(out).map_err(|e| {
         Failure::input(format!(
             "{}: cannot create the output folder: {e}",

@@ -1,8 +1,9 @@
-//! Closed-loop experiments: scenes, set-point schedules, the software-in-the-loop runner and
-//! the metrics that compare with the paper's Tables 3 and 4.
+//! Closed-loop experiments: scenes, set-point schedules, the software-in-the-loop runner,
+//! the metrics that compare with the paper's Tables 3 and 4, sweeps and calibration.
 
 // Loops over the two axes [x, y] index several arrays at once; indices read best there.
 #![allow(clippy::needless_range_loop)]
+pub mod calibrate;
 pub mod controller;
 pub mod metrics;
 pub mod overrides;

@@ -1,0 +1,138 @@
+//! `ballplate calibrate <calib.toml> [--out DIR] [--jobs N] [--seed N] [--json]`: fits one
+//! plant to a rig's observations and writes `DIR/plant.toml` (a scene fragment for `--plant`),
+//! `DIR/report.md` and `DIR/report.json`.
+
+use crate::Failure;
+use crate::output::write_atomically;
+use ballplate_lab::calibrate::{self, Calibration, Progress, report::Report};
+use ballplate_lab::overrides::Override;
+use indicatif::{ProgressBar, ProgressStyle};
+use serde_json::json;
+use std::io::IsTerminal;
+use std::path::Path;
+use std::time::Instant;
+
+pub fn run(
+    path: &Path,
+    out: &Path,
+    jobs: Option<usize>,
+    seed: u64,
+    json: bool,
+    base: &[Override],
+) -> Result<(), Failure> {
+    let cal = Calibration::load(path, base).map_err(|e| Failure::input(e.0))?;
+    // Refuse an unusable output folder before any physics runs.
+    std::fs::create_dir_all(out).map_err(|e| {
+        Failure::input(format!(
+            "{}: cannot create the output folder: {e}",
+            out.display()
+        ))
+    })?;
+    let probe = out.join(".ballplate-write-test");
+    std::fs::write(&probe, b"")
+        .and_then(|()| std::fs::remove_file(&probe))
+        .map_err(|e| {
+            Failure::input(format!(
+                "{}: cannot write into the output folder: {e}",
+                out.display()
+            ))
+        })?;
+
+    let planned = calibrate::planned_evaluations(&cal);
+    let bar = ProgressBar::new(planned as u64);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{bar:30} {pos}/{len} evaluations, best objective {msg} [{elapsed_precise}, eta {eta}]",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let started = Instant::now();
+    // Without a terminal the bar is hidden: a line every 5 % instead, for logs.
+    let quiet_bar = !std::io::stderr().is_terminal();
+    let step = (planned / 20).max(1);
+    let progress = |p: Progress| {
+        bar.set_position(p.evaluations as u64);
+        bar.set_message(format!("{:.4}", p.best));
+        if quiet_bar && p.evaluations.is_multiple_of(step) {
+            eprintln!(
+                "calibrate: {}/{} evaluations, best objective {:.4}, {:.0} s",
+                p.evaluations,
+                p.planned,
+                p.best,
+                started.elapsed().as_secs_f64()
+            );
+        }
+    };
+    let fit = calibrate::calibrate(&cal, seed, jobs, &progress)
+        .map_err(|e| Failure::other(format!("{}: {e}", path.display())))?;
+    bar.finish_and_clear();
+    let wall_s = started.elapsed().as_secs_f64();
+    let report = Report::new(&cal, &fit).map_err(Failure::other)?;
+
+    let mut obj = serde_json::to_value(&report).map_err(|e| Failure::other(e.to_string()))?;
+    obj["sensitivity"] = json!(
+        report
+            .parameters
+            .iter()
+            .map(|p| (p.key.clone(), json!(p.sensitivity.curvature)))
+            .collect::<serde_json::Map<_, _>>()
+    );
+    obj["wall_s"] = json!(wall_s);
+    obj["out"] = json!(out.display().to_string());
+    let text = serde_json::to_string_pretty(&obj).unwrap_or_default();
+    write_atomically(&out.join("plant.toml"), report.plant_toml.as_bytes())?;
+    write_atomically(&out.join("report.md"), report.to_markdown().as_bytes())?;
+    write_atomically(&out.join("report.json"), format!("{text}\n").as_bytes())?;
+    if json {
+        println!("{text}");
+    } else {
+        println!(
+            "{}: objective {:.4} after {} evaluations in {:.0} s",
+            path.display(),
+            report.objective,
+            report.evaluations,
+            wall_s
+        );
+        for p in &report.parameters {
+            println!(
+                "  {:<36} {:>10.5}  in [{}, {}]  {}",
+                p.key,
+                p.value,
+                p.min,
+                p.max,
+                if p.sensitivity.pinned {
+                    "pinned by the data"
+                } else {
+                    "not pinned by the data"
+                }
+            );
+        }
+        if let Some(rho) = report.spearman_ise {
+            println!("  Spearman ρ of the ISE sums: {rho:.2}");
+        }
+        if report.settle_flags.of > 0 {
+            println!(
+                "  settling flags right: {} of {}",
+                report.settle_flags.right, report.settle_flags.of
+            );
+        }
+        if report.settle_flags_held_out.of > 0 {
+            println!(
+                "  held-out settling flags predicted right: {} of {}",
+                report.settle_flags_held_out.right, report.settle_flags_held_out.of
+            );
+        }
+        if !report.claims.is_empty() {
+            println!(
+                "  the paper's claims that hold: {} of {}",
+                report.claims.iter().filter(|c| c.holds).count(),
+                report.claims.len()
+            );
+        }
+        println!(
+            "wrote {0}/plant.toml (use with --plant), {0}/report.md, {0}/report.json",
+            out.display()
+        );
+    }
+    Ok(())
+}

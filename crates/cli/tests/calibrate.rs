@@ -1,0 +1,228 @@
+//! `ballplate calibrate` and `--plant` from the command line: bad calibration files are refused
+//! in one line with exit 2 before anything runs; a small fit writes a plant file that `run`,
+//! `check` and `replay` accept, its JSON has the contract's fields, and the same seed gives
+//! the same fit.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn ballplate(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ballplate"))
+        .args(args)
+        .current_dir(repo())
+        .output()
+        .expect("the ballplate binary runs")
+}
+
+fn repo() -> PathBuf {
+    std::env::var_os("CARGO_MANIFEST_DIR")
+        .map_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")), PathBuf::from)
+        .join("../..")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("ballplate-cal-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.display().to_string()
+}
+
+fn assert_bad_input(out: &Output, must_name: &[&str]) {
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "stderr: {err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
+    for s in must_name {
+        assert!(err.contains(s), "error {err:?} does not name {s:?}");
+    }
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+const SCENE: &str = "duration_s = 2.0\n[controller]\npreset = \"mpc3\"\n[setpoints]\nkind = \"steps\"\nsteps = [{ t_s = 0.0, x_mm = 20.0, y_mm = -10.0 }]\n";
+
+/// A calibration file around `fit` and `obs` (TOML text), next to a 2 s scene.
+fn calibration(dir: &Path, fit: &str, obs: &str) -> String {
+    write(dir, "scene.toml", SCENE);
+    write(
+        dir,
+        "cal.toml",
+        &format!("[optimiser]\nparticles = 2\niterations = 1\n{fit}\n{obs}\n"),
+    )
+}
+
+const FIT: &str = "[[fit]]\nkey = \"plant.ball.viscous_rolling_s\"\nmin = 0.0\nmax = 1.0\n";
+const TARGET: &str = "[[target]]\nscene = \"scene.toml\"\nmetric = \"ise.x\"\nvalue = 100.0\n";
+
+#[test]
+fn bad_calibration_files_fail_in_one_line_before_running() {
+    let d = scratch("bad");
+    let csv_bad = write(&d, "other.csv", "time,x,y\n0,1,2\n");
+    let cases: Vec<(String, String, Vec<&str>)> = vec![
+        (
+            FIT.replace("viscous_rolling_s", "viscous_rolling"),
+            TARGET.into(),
+            vec!["fit[0]", "viscous_rolling"],
+        ),
+        (
+            FIT.replace("max = 1.0", "max = -1.0"),
+            TARGET.into(),
+            vec!["fit[0]", "min must be below max"],
+        ),
+        (
+            FIT.replace("max = 1.0", "max = 500.0"),
+            TARGET.into(),
+            vec!["fit[0]", "max = 500", "viscous_rolling_s"],
+        ),
+        (
+            FIT.replace("plant.ball.viscous_rolling_s", "controller.lambda"),
+            TARGET.into(),
+            vec!["fit[0]", "only plant.* keys"],
+        ),
+        (
+            FIT.into(),
+            TARGET.replace("100.0", "nan"),
+            vec!["target[0]", "finite number"],
+        ),
+        (
+            FIT.into(),
+            TARGET.replace("ise.x", "ise.z"),
+            vec!["target[0]", "ise.z"],
+        ),
+        (
+            FIT.into(),
+            TARGET.replace("ise.x", "settles").replace("100.0", "3.0"),
+            vec!["target[0]", "true or false"],
+        ),
+        (
+            FIT.into(),
+            TARGET.replace("scene.toml", "missing.toml"),
+            vec!["missing.toml", "cannot read"],
+        ),
+        (
+            FIT.into(),
+            "[[trajectory]]\nscene = \"scene.toml\"\ncsv = \"absent.csv\"\n".into(),
+            vec!["trajectory[0]", "absent.csv", "cannot read"],
+        ),
+        (
+            FIT.into(),
+            "[[trajectory]]\nscene = \"scene.toml\"\ncsv = \"other.csv\"\n".into(),
+            vec!["trajectory[0]", "other.csv", "schema"],
+        ),
+        (String::new(), TARGET.into(), vec!["[[fit]]"]),
+        (FIT.into(), String::new(), vec!["[[target]]"]),
+        (
+            FIT.into(),
+            TARGET.replace("value = 100.0", "value = 100.0\nweight = 0.0"),
+            vec!["held out"],
+        ),
+    ];
+    assert!(Path::new(&csv_bad).exists());
+    for (fit, obs, names) in cases {
+        let cal = calibration(&d, &fit, &obs);
+        let out_dir = d.join("out");
+        let out = ballplate(&["calibrate", &cal, "--out", out_dir.to_str().unwrap()]);
+        assert_bad_input(&out, &names);
+        assert!(
+            !out_dir.join("plant.toml").exists(),
+            "wrote a fit for a bad file"
+        );
+    }
+    // A plant file with a non-plant key.
+    let bad_plant = write(&d, "bad_plant.toml", "[controller]\npreset = \"mpc1\"\n");
+    let out = ballplate(&[
+        "check",
+        "scenes/paper/fig05_mpc3.toml",
+        "--plant",
+        &bad_plant,
+    ]);
+    assert_bad_input(&out, &["bad_plant.toml", "plant.*"]);
+}
+
+#[test]
+fn a_small_fit_writes_a_plant_file_the_other_commands_accept() {
+    let d = scratch("small");
+    let cal = calibration(
+        &d,
+        &format!(
+            "{FIT}\n[[fit]]\nkey = \"plant.plate.level_error_rad[1]\"\nmin = -0.002\nmax = 0.002\n"
+        ),
+        &format!(
+            "{TARGET}\n[[target]]\nscene = \"scene.toml\"\nmetric = \"settles.x\"\nvalue = true\nweight = 0.0\n"
+        ),
+    );
+    let run = |seed: &str, out: &Path| {
+        let o = ballplate(&[
+            "calibrate",
+            &cal,
+            "--out",
+            out.to_str().unwrap(),
+            "--seed",
+            seed,
+            "--jobs",
+            "2",
+            "--json",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
+    };
+    let a = run("3", &d.join("a"));
+    let b = run("3", &d.join("b"));
+    for key in [
+        "fitted",
+        "objective",
+        "evaluations",
+        "targets",
+        "sensitivity",
+    ] {
+        assert!(a.get(key).is_some(), "no {key} in {a}");
+    }
+    assert_eq!(a["fitted"], b["fitted"], "same seed, different fit");
+    // 2 particles × (1 + 1) iterations + the best point again + a profile of up to 2 × 2
+    // (a parameter at a bound is profiled on one side).
+    let evaluations = a["evaluations"].as_u64().unwrap();
+    assert!((7..=9).contains(&evaluations), "{evaluations} evaluations");
+    let fitted = a["fitted"]["plant.ball.viscous_rolling_s"]
+        .as_f64()
+        .unwrap();
+    assert!((0.0..=1.0).contains(&fitted));
+    let lean = a["fitted"]["plant.plate.level_error_rad[1]"]
+        .as_f64()
+        .unwrap();
+    assert!(a["targets"][1]["held_out"].as_bool().unwrap());
+    assert!(a["sensitivity"]["plant.ball.viscous_rolling_s"].is_number());
+
+    let plant = d.join("a").join("plant.toml");
+    let text = std::fs::read_to_string(&plant).unwrap();
+    assert!(text.contains("viscous_rolling_s") && text.contains("level_error_rad"));
+    assert!(d.join("a").join("report.md").exists());
+    // The fragment gives the fitted plant: a run with it equals a run with --set.
+    let plant = plant.display().to_string();
+    let scene = d.join("scene.toml").display().to_string();
+    let with_plant = ballplate(&["run", &scene, "--plant", &plant, "--json"]);
+    let with_set = ballplate(&[
+        "run",
+        &scene,
+        "--set",
+        &format!("plant.ball.viscous_rolling_s={fitted:?}"),
+        "--set",
+        &format!("plant.plate.level_error_rad=[0.0, {lean:?}]"),
+        "--json",
+    ]);
+    assert!(with_plant.status.success() && with_set.status.success());
+    let (p, s): (serde_json::Value, serde_json::Value) = (
+        serde_json::from_slice(&with_plant.stdout).unwrap(),
+        serde_json::from_slice(&with_set.stdout).unwrap(),
+    );
+    assert_eq!(p["ise"], s["ise"]);
+    let out = ballplate(&["check", "scenes/paper/fig05_mpc3.toml", "--plant", &plant]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}

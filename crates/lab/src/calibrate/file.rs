@@ -1,0 +1,378 @@
+//! The calibration file: which plant keys to fit within which physical bounds, and what was
+//! observed on the rig (metric targets and recorded trajectories). Everything is checked when
+//! the file is loaded, before any physics runs; an error is one line naming the file, the
+//! entry and what was expected.
+//!
+//! ```toml
+//! [optimiser]               # optional
+//! particles = 24            # particle swarm size
+//! iterations = 30           # swarm iterations after the initial one
+//!
+//! [[fit]]
+//! key = "plant.ball.viscous_rolling_s"   # a plant.* scene key; `name[i]` fits one component
+//! min = 0.0
+//! max = 1.0
+//! source = "why these bounds"            # optional, copied to the report
+//!
+//! [[target]]
+//! scene = "../paper/fig05_mpc3.toml"     # relative to this file
+//! metric = "ise.x"                       # see `Metric`
+//! value = 373.7                          # a number, or true/false for flags
+//! weight = 1.0                           # optional; 0 = held out: reported, not fitted
+//!
+//! [[trajectory]]
+//! scene = "step_run.toml"
+//! csv = "rig_step_run.csv"               # ballplate's run CSV schema
+//! seed = 7                               # optional panel-noise seed of the simulated run
+//! ```
+
+use super::metric::Metric;
+use super::trajectory::{self, Recorded};
+use crate::overrides::{self, Override};
+use crate::scene::{Scene, SceneError};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawFile {
+    #[serde(default)]
+    description: String,
+    #[serde(default)]
+    optimiser: RawOptimiser,
+    #[serde(default)]
+    fit: Vec<RawFit>,
+    #[serde(default)]
+    target: Vec<RawTarget>,
+    #[serde(default)]
+    trajectory: Vec<RawTrajectory>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+struct RawOptimiser {
+    particles: usize,
+    iterations: u64,
+}
+
+impl Default for RawOptimiser {
+    fn default() -> Self {
+        Self {
+            particles: 24,
+            iterations: 30,
+        }
+    }
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawFit {
+    key: String,
+    min: f64,
+    max: f64,
+    #[serde(default)]
+    source: String,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawTarget {
+    scene: PathBuf,
+    metric: String,
+    value: toml::Value,
+    #[serde(default = "one")]
+    weight: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawTrajectory {
+    scene: PathBuf,
+    csv: PathBuf,
+    #[serde(default = "one")]
+    weight: f64,
+    seed: Option<u64>,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// One fitted parameter: a plant key and its physical bounds.
+#[derive(Clone, Debug)]
+pub struct FitParam {
+    pub key: String,
+    pub min: f64,
+    pub max: f64,
+    pub source: String,
+}
+
+impl FitParam {
+    /// The override that sets this parameter to `value`.
+    pub fn at(&self, value: f64) -> Override {
+        Override {
+            key: self.key.clone(),
+            value: toml::Value::Float(value),
+        }
+    }
+
+    pub fn range(&self) -> f64 {
+        self.max - self.min
+    }
+}
+
+/// What was observed: a number or a flag.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Observed {
+    Number(f64),
+    Flag(bool),
+}
+
+/// A metric the rig showed in one scene.
+#[derive(Clone, Debug)]
+pub struct Target {
+    /// Index into [`Calibration::scenes`].
+    pub scene: usize,
+    pub metric: Metric,
+    pub observed: Observed,
+    /// 0 = held out: measured and reported, not part of the objective.
+    pub weight: f64,
+}
+
+/// A recorded run the twin should reproduce sample by sample.
+#[derive(Clone, Debug)]
+pub struct Trajectory {
+    pub scene: usize,
+    pub csv: PathBuf,
+    pub recorded: Recorded,
+    pub weight: f64,
+    /// Panel-noise seed of the simulated run (the scene's own when unset).
+    pub seed: Option<u64>,
+}
+
+/// A scene the observations refer to, as text (the fit's overrides are applied per
+/// evaluation).
+#[derive(Clone, Debug)]
+pub struct SceneSource {
+    pub path: PathBuf,
+    pub text: String,
+    /// The scene as the file says, without the fit (for names and defaults).
+    pub scene: Scene,
+}
+
+/// A loaded, checked calibration.
+#[derive(Clone, Debug)]
+pub struct Calibration {
+    pub path: PathBuf,
+    pub description: String,
+    pub particles: usize,
+    pub iterations: u64,
+    pub fit: Vec<FitParam>,
+    pub scenes: Vec<SceneSource>,
+    pub targets: Vec<Target>,
+    pub trajectories: Vec<Trajectory>,
+    /// Applied to every scene before the fit (`--plant`, `--set`).
+    pub base: Vec<Override>,
+}
+
+impl Calibration {
+    /// Reads and checks a calibration file; `base` overrides (from `--plant` and `--set`)
+    /// apply to every scene before the fitted keys.
+    pub fn load(path: &Path, base: &[Override]) -> Result<Calibration, SceneError> {
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            SceneError(format!(
+                "{}: cannot read the calibration file: {e}",
+                path.display()
+            ))
+        })?;
+        Self::parse(&text, path, base)
+    }
+
+    /// Parses and checks calibration `text`; `path` names it in errors and anchors the
+    /// relative scene and CSV paths.
+    pub fn parse(text: &str, path: &Path, base: &[Override]) -> Result<Calibration, SceneError> {
+        let err = |m: String| SceneError(format!("{}: {m}", path.display()));
+        let raw: RawFile =
+            toml::from_str(text).map_err(|e| crate::scene::toml_error(text, path, &e))?;
+        if raw.fit.is_empty() {
+            return Err(err("needs at least one [[fit]] parameter".into()));
+        }
+        if raw.target.is_empty() && raw.trajectory.is_empty() {
+            return Err(err(
+                "needs at least one [[target]] or [[trajectory]] to fit to".into(),
+            ));
+        }
+        if !(2..=1000).contains(&raw.optimiser.particles) {
+            return Err(err(format!(
+                "optimiser.particles must be in 2..=1000, got {}",
+                raw.optimiser.particles
+            )));
+        }
+        if raw.optimiser.iterations > 10_000 {
+            return Err(err(format!(
+                "optimiser.iterations must be at most 10000, got {}",
+                raw.optimiser.iterations
+            )));
+        }
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let mut cal = Calibration {
+            path: path.to_path_buf(),
+            description: raw.description,
+            particles: raw.optimiser.particles,
+            iterations: raw.optimiser.iterations,
+            fit: Vec::new(),
+            scenes: Vec::new(),
+            targets: Vec::new(),
+            trajectories: Vec::new(),
+            base: base.to_vec(),
+        };
+        for t in &raw.target {
+            cal.scene_index(dir, &t.scene)?;
+        }
+        for t in &raw.trajectory {
+            cal.scene_index(dir, &t.scene)?;
+        }
+
+        for (i, f) in raw.fit.iter().enumerate() {
+            let name = format!("fit[{i}] (key {})", f.key);
+            if !f.key.starts_with("plant.") {
+                return Err(err(format!(
+                    "{name}: only plant.* keys are fitted (one plant serves every scene)"
+                )));
+            }
+            if raw.fit[..i].iter().any(|g| g.key == f.key) {
+                return Err(err(format!("{name}: the key is fitted twice")));
+            }
+            if !(f.min.is_finite() && f.max.is_finite()) {
+                return Err(err(format!(
+                    "{name}: min and max must be finite numbers, got {} and {}",
+                    f.min, f.max
+                )));
+            }
+            if f.min >= f.max {
+                return Err(err(format!(
+                    "{name}: min must be below max, got min {} and max {}",
+                    f.min, f.max
+                )));
+            }
+            let param = FitParam {
+                key: f.key.clone(),
+                min: f.min,
+                max: f.max,
+                source: f.source.clone(),
+            };
+            // Both bounds must be values `check` accepts, in every scene.
+            for (bound, v) in [("min", f.min), ("max", f.max)] {
+                for s in &cal.scenes {
+                    let mut o = cal.base.clone();
+                    o.push(param.at(v));
+                    overrides::parse_scene(&s.text, &s.path, &o).map_err(|e| {
+                        err(format!(
+                            "{name}: {bound} = {v} is not a valid value: {}",
+                            e.0
+                        ))
+                    })?;
+                }
+            }
+            cal.fit.push(param);
+        }
+
+        for (i, t) in raw.target.iter().enumerate() {
+            let name = format!("target[{i}]");
+            let metric = Metric::parse(&t.metric).map_err(|m| err(format!("{name}: {m}")))?;
+            let observed = match (&t.value, metric.is_flag()) {
+                (toml::Value::Boolean(b), true) => Observed::Flag(*b),
+                (toml::Value::Float(v), false) if v.is_finite() && *v >= 0.0 => {
+                    Observed::Number(*v)
+                }
+                (toml::Value::Integer(v), false) if *v >= 0 => Observed::Number(*v as f64),
+                (v, true) => {
+                    return Err(err(format!(
+                        "{name}: metric {} is a flag: value must be true or false, got {v}",
+                        t.metric
+                    )));
+                }
+                (v, false) => {
+                    return Err(err(format!(
+                        "{name}: metric {} needs a finite number ≥ 0 as value, got {v}",
+                        t.metric
+                    )));
+                }
+            };
+            check_weight(t.weight).map_err(|m| err(format!("{name}: {m}")))?;
+            let scene = cal.scene_index(dir, &t.scene)?;
+            cal.targets.push(Target {
+                scene,
+                metric,
+                observed,
+                weight: t.weight,
+            });
+        }
+
+        for (i, t) in raw.trajectory.iter().enumerate() {
+            let name = format!("trajectory[{i}]");
+            check_weight(t.weight).map_err(|m| err(format!("{name}: {m}")))?;
+            let scene = cal.scene_index(dir, &t.scene)?;
+            let csv = dir.join(&t.csv);
+            let recorded = trajectory::read_csv(&csv)
+                .map_err(|m| err(format!("{name}: {}: {m}", csv.display())))?;
+            let ts = cal.scenes[scene].scene.controller.ts_s.unwrap_or(0.05);
+            recorded
+                .check_against(&cal.scenes[scene].scene, ts)
+                .map_err(|m| err(format!("{name}: {}: {m}", csv.display())))?;
+            cal.trajectories.push(Trajectory {
+                scene,
+                csv,
+                recorded,
+                weight: t.weight,
+                seed: t.seed,
+            });
+        }
+        if cal
+            .targets
+            .iter()
+            .map(|t| t.weight)
+            .chain(cal.trajectories.iter().map(|t| t.weight))
+            .all(|w| w == 0.0)
+        {
+            return Err(err(
+                "every observation is held out (weight 0): nothing to fit to".into(),
+            ));
+        }
+        Ok(cal)
+    }
+
+    /// The index of the scene at `rel` (relative to the file's folder), loading it once.
+    fn scene_index(&mut self, dir: &Path, rel: &Path) -> Result<usize, SceneError> {
+        let path = dir.join(rel);
+        if let Some(i) = self.scenes.iter().position(|s| s.path == path) {
+            return Ok(i);
+        }
+        let text = std::fs::read_to_string(&path).map_err(|e| {
+            SceneError(format!(
+                "{}: scene {}: cannot read it: {e}",
+                self.path.display(),
+                path.display()
+            ))
+        })?;
+        let scene = overrides::parse_scene(&text, &path, &self.base)?;
+        self.scenes.push(SceneSource { path, text, scene });
+        Ok(self.scenes.len() - 1)
+    }
+
+    /// The scene `i` with the base overrides and the fitted values `x` applied.
+    pub fn scene_with(&self, i: usize, x: &[f64]) -> Result<Scene, SceneError> {
+        let s = &self.scenes[i];
+        let mut o = self.base.clone();
+        o.extend(self.fit.iter().zip(x).map(|(f, v)| f.at(*v)));
+        overrides::parse_scene(&s.text, &s.path, &o)
+    }
+}
+
+fn check_weight(w: f64) -> Result<(), String> {
+    if w.is_finite() && w >= 0.0 {
+        Ok(())
+    } else {
+        Err(format!("weight must be a finite number ≥ 0, got {w}"))
+    }
+}

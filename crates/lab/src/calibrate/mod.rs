@@ -1,0 +1,147 @@
+//! Calibration: fit one plant to what a rig showed. A calibration file ([`file`]) names plant
+//! keys with physical bounds and the observations — metric targets ([`metric`]) and recorded
+//! trajectories ([`trajectory`]); the objective ([`objective`]) runs every scene on the same
+//! plant; a particle swarm ([`optimise`]) searches the bounds; a profile around the best
+//! point shows which parameters the data pins down ([`Sensitivity`]); [`report`] writes the
+//! fitted plant as a scene fragment and the report.
+
+pub mod file;
+pub mod metric;
+pub mod objective;
+mod optimise;
+pub mod report;
+pub mod trajectory;
+
+pub use file::{Calibration, FitParam, Observed, Target, Trajectory};
+pub use objective::Evaluation;
+pub use optimise::Progress;
+
+use optimise::Problem;
+use rayon::prelude::*;
+use std::sync::Mutex;
+use std::sync::atomic::AtomicUsize;
+
+/// Fraction of a parameter's range by which the profile steps away from the best point.
+pub const PROFILE_STEP: f64 = 0.1;
+
+/// How the objective changes when one parameter leaves the best point by ±[`PROFILE_STEP`]
+/// of its range (one side only at a bound).
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Sensitivity {
+    pub key: String,
+    /// Objective at best − step and best + step (`None` beyond a bound).
+    pub minus: Option<f64>,
+    pub plus: Option<f64>,
+    /// The smaller rise of the objective over the sides profiled.
+    pub rise: f64,
+    /// Second difference of the objective per (fraction of range)², both sides present; a
+    /// one-sided profile gives 2·rise/step² (a parabola through the best point).
+    pub curvature: f64,
+    /// The rise exceeds [`Sensitivity::PINNED_RISE`] of the best objective (plus 1e-3): the
+    /// data tells this parameter's value within the step.
+    pub pinned: bool,
+}
+
+impl Sensitivity {
+    /// Relative rise of the objective that counts as pinned.
+    pub const PINNED_RISE: f64 = 0.1;
+}
+
+/// The outcome of a calibration.
+#[derive(Clone, Debug)]
+pub struct Fit {
+    /// Fitted values, in the order of the file's `[[fit]]`.
+    pub values: Vec<f64>,
+    pub objective: f64,
+    /// Objective evaluations of the search and the profile.
+    pub evaluations: usize,
+    /// The evaluation at the fitted values.
+    pub best: Evaluation,
+    pub sensitivity: Vec<Sensitivity>,
+    pub seed: u64,
+}
+
+/// Objective evaluations a calibration makes: the swarm's, the re-run of the best point and
+/// the profile's two per parameter.
+pub fn planned_evaluations(cal: &Calibration) -> usize {
+    cal.particles * (cal.iterations as usize + 1) + 1 + 2 * cal.fit.len()
+}
+
+/// Fits `cal` with the swarm seeded by `seed`, on `jobs` threads (default: one per core);
+/// `progress` hears of every evaluation.
+pub fn calibrate(
+    cal: &Calibration,
+    seed: u64,
+    jobs: Option<usize>,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<Fit, String> {
+    let mut pool = rayon::ThreadPoolBuilder::new();
+    if let Some(j) = jobs {
+        pool = pool.num_threads(j.max(1));
+    }
+    let pool = pool
+        .build()
+        .map_err(|e| format!("cannot start the worker threads: {e}"))?;
+    let problem = Problem {
+        cal,
+        evaluations: AtomicUsize::new(0),
+        planned: planned_evaluations(cal),
+        best: Mutex::new(f64::INFINITY),
+        progress,
+    };
+    pool.install(|| {
+        let (values, _, searched) = optimise::search(problem, seed)?;
+        let best = objective::evaluate(cal, &values)?;
+        let profile: Vec<(usize, f64)> = (0..cal.fit.len())
+            .flat_map(|i| [(i, -PROFILE_STEP), (i, PROFILE_STEP)])
+            .collect();
+        let side: Vec<Option<f64>> = profile
+            .par_iter()
+            .map(|&(i, step)| {
+                let f = &cal.fit[i];
+                let v = values[i] + step * f.range();
+                if v < f.min - 1e-12 || v > f.max + 1e-12 {
+                    return Ok(None);
+                }
+                let mut x = values.clone();
+                x[i] = v.clamp(f.min, f.max);
+                objective::evaluate(cal, &x).map(|e| Some(e.objective))
+            })
+            .collect::<Result<_, String>>()?;
+        let f0 = best.objective;
+        let sensitivity = cal
+            .fit
+            .iter()
+            .enumerate()
+            .map(|(i, f)| {
+                let (minus, plus) = (side[2 * i], side[2 * i + 1]);
+                let rise = [minus, plus]
+                    .iter()
+                    .flatten()
+                    .map(|v| v - f0)
+                    .fold(f64::INFINITY, f64::min);
+                let h2 = PROFILE_STEP * PROFILE_STEP;
+                let curvature = match (minus, plus) {
+                    (Some(m), Some(p)) => (m - 2.0 * f0 + p) / h2,
+                    _ => 2.0 * rise / h2,
+                };
+                Sensitivity {
+                    key: f.key.clone(),
+                    minus,
+                    plus,
+                    rise,
+                    curvature,
+                    pinned: rise > Sensitivity::PINNED_RISE * f0 + 1e-3,
+                }
+            })
+            .collect();
+        Ok(Fit {
+            objective: best.objective,
+            values,
+            evaluations: searched + 1 + side.iter().filter(|s| s.is_some()).count(),
+            best,
+            sensitivity,
+            seed,
+        })
+    })
+}

@@ -1,0 +1,452 @@
+//! What a calibration leaves behind: the fitted plant as a scene fragment (only `plant.*`
+//! keys, accepted by `--plant` of run, check, replay and sweep) and a report — the fitted
+//! values beside their bounds and sensitivity, every observation measured against what was
+//! observed (held-out ones apart), and, when the scenes are the paper's figures, the rank
+//! correlation of the ISE sums, the settling pattern and the paper's claims.
+
+use super::file::{Calibration, Observed};
+use super::metric::{Measured, Metric};
+use super::{Fit, Sensitivity};
+use crate::overrides;
+use crate::verdict::{self, Verdict};
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+
+/// One fitted parameter in the report.
+#[derive(Clone, Debug, Serialize)]
+pub struct FittedParam {
+    pub key: String,
+    pub value: f64,
+    pub min: f64,
+    pub max: f64,
+    pub source: String,
+    /// Where the value sits in its bounds (0 = min, 1 = max).
+    pub position: f64,
+    pub sensitivity: Sensitivity,
+}
+
+/// One observation, measured.
+#[derive(Clone, Debug, Serialize)]
+pub struct TargetRow {
+    pub scene: String,
+    pub controller: String,
+    pub metric: String,
+    /// A number, `true`/`false`, or `null` when the run cannot give it.
+    pub observed: serde_json::Value,
+    pub measured: serde_json::Value,
+    pub cost: f64,
+    pub weight: f64,
+    pub held_out: bool,
+}
+
+/// One trajectory, measured.
+#[derive(Clone, Debug, Serialize)]
+pub struct TrajectoryRow {
+    pub scene: String,
+    pub csv: String,
+    pub nmse: [f64; 2],
+    pub cost: f64,
+    pub weight: f64,
+}
+
+/// How many flags agree, of how many.
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+pub struct Count {
+    pub right: usize,
+    pub of: usize,
+}
+
+/// The whole report.
+#[derive(Clone, Debug, Serialize)]
+pub struct Report {
+    pub calibration: String,
+    pub description: String,
+    pub seed: u64,
+    pub evaluations: usize,
+    pub objective: f64,
+    pub fitted: BTreeMap<String, f64>,
+    pub parameters: Vec<FittedParam>,
+    pub targets: Vec<TargetRow>,
+    pub trajectories: Vec<TrajectoryRow>,
+    /// Spearman's ρ between observed and measured ISE sums, over the scenes with both ISE
+    /// targets (`None` with fewer than three such scenes).
+    pub spearman_ise: Option<f64>,
+    /// Settling flags (`settles`, `settles.x`, `settles.y`) that agree, fitted ones.
+    pub settle_flags: Count,
+    /// The same for held-out flags: predicted, not fitted.
+    pub settle_flags_held_out: Count,
+    /// The paper's claims (§5) on the calibrated runs, when the scenes are its figures.
+    pub claims: Vec<Verdict>,
+    /// The fitted plant as a scene fragment (TOML).
+    pub plant_toml: String,
+}
+
+fn json_of(v: Measured) -> serde_json::Value {
+    match v {
+        Measured::Number(Some(x)) => serde_json::json!(x),
+        Measured::Number(None) => serde_json::Value::Null,
+        Measured::Flag(b) => serde_json::json!(b),
+    }
+}
+
+fn json_observed(v: Observed) -> serde_json::Value {
+    match v {
+        Observed::Number(x) => serde_json::json!(x),
+        Observed::Flag(b) => serde_json::json!(b),
+    }
+}
+
+/// Ranks with ties averaged, 1-based.
+fn ranks(v: &[f64]) -> Vec<f64> {
+    let mut idx: Vec<usize> = (0..v.len()).collect();
+    idx.sort_by(|&a, &b| v[a].total_cmp(&v[b]));
+    let mut r = vec![0.0; v.len()];
+    let mut i = 0;
+    while i < idx.len() {
+        let mut j = i;
+        while j + 1 < idx.len() && v[idx[j + 1]] == v[idx[i]] {
+            j += 1;
+        }
+        let avg = (i + j) as f64 / 2.0 + 1.0;
+        for k in i..=j {
+            r[idx[k]] = avg;
+        }
+        i = j + 1;
+    }
+    r
+}
+
+/// Spearman's rank correlation (Pearson's on the ranks); `None` below three pairs.
+pub fn spearman(a: &[f64], b: &[f64]) -> Option<f64> {
+    if a.len() < 3 || a.len() != b.len() {
+        return None;
+    }
+    let (ra, rb) = (ranks(a), ranks(b));
+    let n = ra.len() as f64;
+    let (ma, mb) = (ra.iter().sum::<f64>() / n, rb.iter().sum::<f64>() / n);
+    let cov: f64 = ra.iter().zip(&rb).map(|(x, y)| (x - ma) * (y - mb)).sum();
+    let va: f64 = ra.iter().map(|x| (x - ma).powi(2)).sum();
+    let vb: f64 = rb.iter().map(|y| (y - mb).powi(2)).sum();
+    Some(cov / (va * vb).sqrt())
+}
+
+/// The plant fragment: the base `plant.*` overrides and the fitted keys, each written with
+/// its whole value as the first scene resolves it (an indexed fit writes its whole array).
+pub fn plant_fragment(cal: &Calibration, values: &[f64]) -> Result<String, String> {
+    let scene = cal.scene_with(0, values).map_err(|e| e.0)?;
+    let full: toml::Table = toml::from_str(&scene.to_toml().map_err(|e| e.0)?)
+        .map_err(|e| format!("cannot read the scene back: {e}"))?;
+    let mut keys: Vec<String> = Vec::new();
+    for k in cal
+        .base
+        .iter()
+        .map(|o| o.key.as_str())
+        .chain(cal.fit.iter().map(|f| f.key.as_str()))
+        .filter(|k| k.starts_with("plant."))
+    {
+        let k = k.split('[').next().unwrap_or(k).to_string();
+        if !keys.contains(&k) {
+            keys.push(k);
+        }
+    }
+    let mut out = toml::Table::new();
+    for k in &keys {
+        let mut parts = k.split('.');
+        let first = parts.next().and_then(|p| full.get(p));
+        if let Some(v) = parts.try_fold(first, |v, p| Some(v?.get(p))).flatten() {
+            insert(&mut out, k, v.clone());
+        }
+    }
+    let body = toml::to_string(&out).map_err(|e| format!("cannot write the plant: {e}"))?;
+    Ok(format!(
+        "# Fitted by `ballplate calibrate {}` (seed 0). Use with --plant FILE.\n{body}",
+        cal.path.display()
+    ))
+}
+
+fn insert(table: &mut toml::Table, key: &str, value: toml::Value) {
+    let mut parts: Vec<&str> = key.split('.').collect();
+    let last = parts.pop().unwrap_or(key);
+    let mut t = table;
+    for p in parts {
+        t = t
+            .entry(p.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+            .as_table_mut()
+            .expect("plant keys nest tables");
+    }
+    t.insert(last.to_string(), value);
+}
+
+impl Report {
+    pub fn new(cal: &Calibration, fit: &Fit) -> Result<Report, String> {
+        let name = |i: usize| cal.scenes[i].scene.name.clone();
+        let controller = |i: usize| {
+            fit.best
+                .runs
+                .iter()
+                .find(|r| r.scene == i)
+                .map_or(String::new(), |r| r.controller.clone())
+        };
+        let parameters: Vec<FittedParam> = cal
+            .fit
+            .iter()
+            .zip(&fit.values)
+            .zip(&fit.sensitivity)
+            .map(|((f, v), s)| FittedParam {
+                key: f.key.clone(),
+                value: *v,
+                min: f.min,
+                max: f.max,
+                source: f.source.clone(),
+                position: (v - f.min) / f.range(),
+                sensitivity: s.clone(),
+            })
+            .collect();
+        let targets: Vec<TargetRow> = cal
+            .targets
+            .iter()
+            .zip(&fit.best.targets)
+            .map(|(t, (m, c))| TargetRow {
+                scene: name(t.scene),
+                controller: controller(t.scene),
+                metric: t.metric.name(),
+                observed: json_observed(t.observed),
+                measured: json_of(*m),
+                cost: *c,
+                weight: t.weight,
+                held_out: t.weight == 0.0,
+            })
+            .collect();
+        let trajectories = cal
+            .trajectories
+            .iter()
+            .zip(&fit.best.trajectories)
+            .map(|(t, (e, c))| TrajectoryRow {
+                scene: name(t.scene),
+                csv: t.csv.display().to_string(),
+                nmse: *e,
+                cost: *c,
+                weight: t.weight,
+            })
+            .collect();
+
+        // Table 3: scenes with both ISE targets.
+        let mut observed_sum = Vec::new();
+        let mut measured_sum = Vec::new();
+        for i in 0..cal.scenes.len() {
+            let ise = |axis: usize| {
+                cal.targets
+                    .iter()
+                    .zip(&fit.best.targets)
+                    .find(|(t, _)| t.scene == i && t.metric == Metric::Ise(axis))
+                    .and_then(|(t, (m, _))| match (t.observed, m) {
+                        (Observed::Number(o), Measured::Number(Some(m))) => Some((o, *m)),
+                        _ => None,
+                    })
+            };
+            if let (Some(x), Some(y)) = (ise(0), ise(1)) {
+                observed_sum.push(x.0 + y.0);
+                measured_sum.push(x.1 + y.1);
+            }
+        }
+        let mut settle_flags = Count::default();
+        let mut settle_flags_held_out = Count::default();
+        for (t, (m, _)) in cal.targets.iter().zip(&fit.best.targets) {
+            if !matches!(t.metric, Metric::Settles | Metric::SettlesAxis(_)) {
+                continue;
+            }
+            let right = super::objective::flag_matches(*m, t.observed) == Some(true);
+            let c = if t.weight == 0.0 {
+                &mut settle_flags_held_out
+            } else {
+                &mut settle_flags
+            };
+            c.of += 1;
+            c.right += usize::from(right);
+        }
+        let named: Vec<(String, crate::metrics::Metrics)> = fit
+            .best
+            .runs
+            .iter()
+            .filter(|r| r.seed.is_none())
+            .map(|r| (r.controller.clone(), r.metrics.clone()))
+            .collect();
+        let mut plant_toml = plant_fragment(cal, &fit.values)?;
+        plant_toml = plant_toml.replacen("(seed 0)", &format!("(seed {})", fit.seed), 1);
+        // The fragment must read back as a plant file that gives the fitted plant.
+        check_fragment(cal, &fit.values, &plant_toml)?;
+        Ok(Report {
+            calibration: cal.path.display().to_string(),
+            description: cal.description.clone(),
+            seed: fit.seed,
+            evaluations: fit.evaluations,
+            objective: fit.objective,
+            fitted: cal
+                .fit
+                .iter()
+                .zip(&fit.values)
+                .map(|(f, v)| (f.key.clone(), *v))
+                .collect(),
+            parameters,
+            targets,
+            trajectories,
+            spearman_ise: spearman(&observed_sum, &measured_sum),
+            settle_flags,
+            settle_flags_held_out,
+            claims: verdict::verdicts(&named),
+            plant_toml,
+        })
+    }
+
+    /// The report as Markdown.
+    pub fn to_markdown(&self) -> String {
+        let mut s = String::new();
+        let _ = writeln!(s, "# Calibration report: `{}`\n", self.calibration);
+        if !self.description.is_empty() {
+            let _ = writeln!(s, "{}\n", self.description.trim());
+        }
+        let _ = writeln!(
+            s,
+            "Seed {}, {} objective evaluations, objective at the fit **{:.4}** (weighted mean \
+             cost per observation: a factor e off or a wrong flag costs 1).\n",
+            self.seed, self.evaluations, self.objective
+        );
+        if let Some(rho) = self.spearman_ise {
+            let _ = writeln!(
+                s,
+                "- Spearman ρ of the ISE sums (observed vs measured): **{rho:.2}**"
+            );
+        }
+        if self.settle_flags.of > 0 {
+            let _ = writeln!(
+                s,
+                "- settling flags right (fitted): **{} of {}**",
+                self.settle_flags.right, self.settle_flags.of
+            );
+        }
+        if self.settle_flags_held_out.of > 0 {
+            let _ = writeln!(
+                s,
+                "- settling flags right (held out, predicted): **{} of {}**",
+                self.settle_flags_held_out.right, self.settle_flags_held_out.of
+            );
+        }
+        if !self.claims.is_empty() {
+            let holds = self.claims.iter().filter(|c| c.holds).count();
+            let _ = writeln!(
+                s,
+                "- the paper's claims that hold: **{holds} of {}**",
+                self.claims.len()
+            );
+        }
+        let _ = writeln!(s, "\n## Fitted plant\n");
+        let _ = writeln!(
+            s,
+            "The sensitivity steps each parameter ±{:.0} % of its range from the fit: *rise* is \
+             the smaller increase of the objective, *pinned* means it rises by more than {:.0} % \
+             (+0.001), so the data tells the value within that step.\n",
+            super::PROFILE_STEP * 100.0,
+            Sensitivity::PINNED_RISE * 100.0
+        );
+        let _ = writeln!(
+            s,
+            "| key | value | bounds | at | rise | curvature | pinned | bounds from |\n|---|---|---|---|---|---|---|---|"
+        );
+        for p in &self.parameters {
+            let _ = writeln!(
+                s,
+                "| `{}` | {:.5} | {} … {} | {:.0} % | {:.4} | {:.3} | {} | {} |",
+                p.key,
+                p.value,
+                p.min,
+                p.max,
+                p.position * 100.0,
+                p.sensitivity.rise,
+                p.sensitivity.curvature,
+                if p.sensitivity.pinned { "yes" } else { "no" },
+                p.source.replace('|', "/")
+            );
+        }
+        let _ = writeln!(s, "\n```toml\n{}```\n", self.plant_toml);
+        for held_out in [false, true] {
+            let rows: Vec<&TargetRow> = self
+                .targets
+                .iter()
+                .filter(|t| t.held_out == held_out)
+                .collect();
+            if rows.is_empty() {
+                continue;
+            }
+            let _ = writeln!(
+                s,
+                "\n## {}\n\n| scene | controller | metric | observed | measured | cost |\n|---|---|---|---|---|---|",
+                if held_out {
+                    "Held-out observations (predicted, not fitted)"
+                } else {
+                    "Observations"
+                }
+            );
+            for t in rows {
+                let v = |v: &serde_json::Value| match v {
+                    serde_json::Value::Number(n) => {
+                        format!("{:.2}", n.as_f64().unwrap_or(f64::NAN))
+                    }
+                    serde_json::Value::Null => "–".into(),
+                    other => other.to_string(),
+                };
+                let _ = writeln!(
+                    s,
+                    "| {} | {} | {} | {} | {} | {:.3} |",
+                    t.scene,
+                    t.controller.to_uppercase(),
+                    t.metric,
+                    v(&t.observed),
+                    v(&t.measured),
+                    t.cost
+                );
+            }
+        }
+        if !self.trajectories.is_empty() {
+            let _ = writeln!(
+                s,
+                "\n## Trajectories\n\n| scene | csv | NMSE x | NMSE y |\n|---|---|---|---|"
+            );
+            for t in &self.trajectories {
+                let _ = writeln!(
+                    s,
+                    "| {} | {} | {:.4} | {:.4} |",
+                    t.scene, t.csv, t.nmse[0], t.nmse[1]
+                );
+            }
+        }
+        if !self.claims.is_empty() {
+            let _ = writeln!(s, "\n## The paper's claims on the calibrated plant\n");
+            for c in &self.claims {
+                let _ = writeln!(
+                    s,
+                    "- {} **{}** {} — {}",
+                    if c.holds { "yes" } else { "no" },
+                    c.controller.to_uppercase(),
+                    c.claim,
+                    c.measured
+                );
+            }
+        }
+        s
+    }
+}
+
+/// Reads `text` back as a plant file and checks that it gives the fitted plant.
+fn check_fragment(cal: &Calibration, values: &[f64], text: &str) -> Result<(), String> {
+    let o = overrides::plant_overrides(text)
+        .map_err(|e| format!("the plant fragment does not read back: {e}"))?;
+    let s = &cal.scenes[0];
+    let from_fragment = overrides::parse_scene(&s.text, &s.path, &o).map_err(|e| e.0)?;
+    let fitted = cal.scene_with(0, values).map_err(|e| e.0)?;
+    if from_fragment.plant != fitted.plant {
+        return Err("the plant fragment does not reproduce the fitted plant".into());
+    }
+    Ok(())
+}
