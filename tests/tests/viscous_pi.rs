@@ -1,9 +1,9 @@
 //! The hypothesis behind the viscous rolling resistance, tested on the twin: a PI loop around
 //! a double integrator is unstable (s³ + CK s + CK/T_i has no s² term), so the paper's PI can
 //! only fade, as Fig. 7 shows, if the rig damps the ball's speed. With the default lab the PI
-//! ball leaves the plate; a viscous rolling resistance alone keeps it on, and from some c on
-//! its oscillation fades within every hold. The PI verdict follows: it holds only for a
-//! completed run with a shrinking envelope.
+//! ball leaves the plate; a viscous rolling resistance of 0.3 1/s alone keeps it on (near the
+//! paper's ISE) and its oscillation fades within the holds, so the PI verdict — which holds
+//! only for a completed run with a shrinking envelope — holds.
 
 use ballplate_lab::overrides::{Override, load_scene};
 use ballplate_lab::verdict::verdicts;
@@ -27,7 +27,7 @@ fn pi_and_pid(c: f64) -> Vec<(String, ballplate_lab::RunResult)> {
 #[test]
 fn viscous_rolling_resistance_turns_the_escaping_pi_into_a_fading_one() {
     let mut map = Vec::new();
-    for c in [0.0, 0.5] {
+    for c in [0.0, 0.3] {
         let runs = pi_and_pid(c);
         let pi = &runs[0].1;
         let env = pi.metrics.envelope_ratio;
@@ -57,8 +57,8 @@ fn viscous_rolling_resistance_turns_the_escaping_pi_into_a_fading_one() {
         "the undamped PI should leave the plate"
     );
     assert!(!holds0, "a PI that leaves the plate is not 'slowly fading'");
-    let (_, end5, env5, holds5) = map[1];
-    assert_eq!(end5, End::Completed);
-    assert!(env5.x < 1.0 && env5.y < 1.0, "{env5:?}");
-    assert!(holds5);
+    let (_, end3, env3, holds3) = map[1];
+    assert_eq!(end3, End::Completed);
+    assert!(env3.x < 1.0 && env3.y < 1.0, "{env3:?}");
+    assert!(holds3);
 }
