@@ -49,6 +49,7 @@ pub fn run(
         .map(|r| (r.controller.clone(), r.metrics.clone()))
         .collect();
     let verdicts = verdicts(&named);
+    let sc = scores(&runs, &verdicts);
     if json {
         let obj = json!({
             "out": out.display().to_string(),
@@ -59,6 +60,11 @@ pub fn run(
                 "settling_s": p.settling.map(|s| json!({"x": {"avg": s[0], "max": s[1]}, "y": {"avg": s[2], "max": s[3]}})),
             })).collect::<Vec<_>>(),
             "verdicts": verdicts,
+            "scores": {
+                "spearman_ise": sc.spearman,
+                "settling_pattern": {"right": sc.pattern_right, "of": sc.pattern_of},
+                "claims": {"hold": sc.claims_hold, "of": verdicts.len()},
+            },
             "overrides": overrides.iter().map(ToString::to_string).collect::<Vec<_>>(),
         });
         println!("{}", serde_json::to_string_pretty(&obj).unwrap_or_default());
@@ -76,11 +82,53 @@ pub fn run(
         print_tables(&runs, band_mm);
         print_verdicts(&verdicts);
         println!(
+            "\nAgainst the paper: Spearman ρ of Table 3's ISE sums {}, settling pattern {} of {} (both axes right), claims {} of {}",
+            sc.spearman.map_or("–".into(), |r| format!("{r:.2}")),
+            sc.pattern_right,
+            sc.pattern_of,
+            sc.claims_hold,
+            verdicts.len()
+        );
+        println!(
             "\nrecordings: {}/figNN_<name>.rrd (open with `rerun FILE`), tables: .csv",
             out.display()
         );
     }
     Ok(())
+}
+
+/// How the replay compares with the paper as a whole.
+struct Scores {
+    /// Spearman's ρ between the paper's and the twin's ISE sums (Table 3).
+    spearman: Option<f64>,
+    /// Controllers whose settles / never-settles matches Table 4 on both axes.
+    pattern_right: usize,
+    pattern_of: usize,
+    claims_hold: usize,
+}
+
+fn scores(runs: &[RunResult], verdicts: &[Verdict]) -> Scores {
+    let mut paper_sum = Vec::new();
+    let mut twin_sum = Vec::new();
+    let (mut right, mut of) = (0, 0);
+    for r in runs {
+        if let Some(p) = paper::row(&r.controller) {
+            let m = &r.metrics;
+            paper_sum.push(p.ise[0] + p.ise[1]);
+            twin_sum.push(m.ise.x + m.ise.y);
+            let settles = p.settling.is_some();
+            of += 1;
+            right += usize::from(
+                m.settling_s.x.is_some() == settles && m.settling_s.y.is_some() == settles,
+            );
+        }
+    }
+    Scores {
+        spearman: ballplate_lab::calibrate::report::spearman(&paper_sum, &twin_sum),
+        pattern_right: right,
+        pattern_of: of,
+        claims_hold: verdicts.iter().filter(|v| v.holds).count(),
+    }
 }
 
 fn run_one(stem: &str, scene: &Scene, out: &Path) -> Result<RunResult, Failure> {

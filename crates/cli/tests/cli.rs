@@ -313,8 +313,9 @@ fn replay_writes_nine_recordings_and_both_tables() {
         text.contains("Table 3") && text.contains("Table 4"),
         "{text}"
     );
-    // The paper's own numbers are printed beside the twin's.
+    // The paper's own numbers are printed beside the twin's, and the scores against them.
     assert!(text.contains("373.7") && text.contains("2.17"), "{text}");
+    assert!(text.contains("Spearman ρ of Table 3"), "{text}");
     let mut rrd = 0;
     let mut csv = 0;
     for e in std::fs::read_dir(&dir).unwrap() {
@@ -450,6 +451,10 @@ fn replay_set_changes_the_shared_lab_and_keeps_the_controllers() {
     ]));
     let runs = v["runs"].as_array().unwrap();
     assert_eq!(runs.len(), 9);
+    assert_eq!(v["scores"]["claims"]["of"], 9);
+    assert_eq!(v["scores"]["settling_pattern"]["of"], 9);
+    let rho = v["scores"]["spearman_ise"].as_f64().unwrap();
+    assert!((-1.0..=1.0).contains(&rho), "{rho}");
     assert_eq!(
         v["overrides"],
         serde_json::json!([

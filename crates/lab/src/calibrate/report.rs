@@ -450,3 +450,19 @@ fn check_fragment(cal: &Calibration, values: &[f64], text: &str) -> Result<(), S
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::spearman;
+
+    #[test]
+    fn spearman_of_orders_and_ties() {
+        let a = [1.0, 2.0, 3.0, 4.0];
+        assert_eq!(spearman(&a, &[10.0, 20.0, 30.0, 40.0]), Some(1.0));
+        assert_eq!(spearman(&a, &[4.0, 3.0, 2.0, 1.0]), Some(-1.0));
+        // Ranks 1, 2.5, 2.5, 4 against 1..4: Pearson on ranks = 0.9487.
+        let r = spearman(&a, &[1.0, 5.0, 5.0, 9.0]).unwrap();
+        assert!((r - 0.948_683_298).abs() < 1e-6, "{r}");
+        assert_eq!(spearman(&a[..2], &a[..2]), None);
+    }
+}
