@@ -42,14 +42,8 @@ enum Command {
     /// Run one scene on the twin.
     Run {
         scene: PathBuf,
-        /// Replace one scene key before validation, as if the scene file said so
-        /// (`--set plant.ball.rolling_resistance=0.002`); repeatable.
-        #[arg(long = "set", value_name = "KEY=VALUE", value_parser = ballplate_lab::overrides::parse)]
-        overrides: Vec<Override>,
-        /// Apply every key of a plant file (`plant.*` only, as `ballplate calibrate` writes
-        /// it) before the `--set` overrides.
-        #[arg(long, value_name = "FILE")]
-        plant: Option<PathBuf>,
+        #[command(flatten)]
+        lab: LabArgs,
         #[arg(long, value_name = "FILE")]
         rrd: Option<PathBuf>,
         #[arg(long, value_name = "FILE")]
@@ -75,26 +69,14 @@ enum Command {
         /// Parallel runs (default: the number of cores).
         #[arg(long)]
         jobs: Option<usize>,
-        /// Replace one key in every paper scene (the shared plant, filters, metrics), e.g.
-        /// `--set plant.servo.lag_s=0.05`; repeatable. Controller keys are refused: each
-        /// figure keeps its own controller.
-        #[arg(long = "set", value_name = "KEY=VALUE", value_parser = ballplate_lab::overrides::parse)]
-        overrides: Vec<Override>,
-        /// Apply every key of a plant file (`plant.*` only, as `ballplate calibrate` writes
-        /// it) before the `--set` overrides.
-        #[arg(long, value_name = "FILE")]
-        plant: Option<PathBuf>,
+        #[command(flatten)]
+        lab: LabArgs,
     },
     /// Validate a scene file.
     Check {
         scene: PathBuf,
-        /// Replace one scene key before validation; repeatable.
-        #[arg(long = "set", value_name = "KEY=VALUE", value_parser = ballplate_lab::overrides::parse)]
-        overrides: Vec<Override>,
-        /// Apply every key of a plant file (`plant.*` only, as `ballplate calibrate` writes
-        /// it) before the `--set` overrides.
-        #[arg(long, value_name = "FILE")]
-        plant: Option<PathBuf>,
+        #[command(flatten)]
+        lab: LabArgs,
     },
     /// Run a grid of scene variants and seeds; one summary row per run.
     Sweep {
@@ -108,13 +90,8 @@ enum Command {
         shard: (usize, usize),
         #[arg(long)]
         json: bool,
-        /// Replace one key in every point before its grid values; repeatable.
-        #[arg(long = "set", value_name = "KEY=VALUE", value_parser = ballplate_lab::overrides::parse)]
-        overrides: Vec<Override>,
-        /// Apply every key of a plant file (`plant.*` only, as `ballplate calibrate` writes
-        /// it) before the `--set` overrides.
-        #[arg(long, value_name = "FILE")]
-        plant: Option<PathBuf>,
+        #[command(flatten)]
+        lab: LabArgs,
     },
     /// Fit one plant to a rig's observations (metric targets, recorded runs) and write it as a
     /// plant file with a report.
@@ -130,27 +107,37 @@ enum Command {
         seed: u64,
         #[arg(long)]
         json: bool,
-        /// Replace one key in every scene of the calibration before the fit; repeatable.
-        #[arg(long = "set", value_name = "KEY=VALUE", value_parser = ballplate_lab::overrides::parse)]
-        overrides: Vec<Override>,
-        /// Apply every key of a plant file (`plant.*` only, as `ballplate calibrate` writes
-        /// it) before the `--set` overrides.
-        #[arg(long, value_name = "FILE")]
-        plant: Option<PathBuf>,
+        #[command(flatten)]
+        lab: LabArgs,
     },
 }
 
-/// The `--plant` file's keys followed by the `--set` overrides (so `--set` wins).
-fn with_plant(
-    plant: Option<&std::path::Path>,
+/// What changes the lab of a run: a plant file and single keys.
+#[derive(clap::Args)]
+struct LabArgs {
+    /// Replace one scene key before validation, as if the scene file said so
+    /// (`--set plant.servo.lag_s=0.05`, `--set 'plant.plate.level_error_rad[1]=0.002'`);
+    /// repeatable. `replay` refuses controller keys: each figure keeps its own controller.
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = ballplate_lab::overrides::parse)]
     overrides: Vec<Override>,
-) -> Result<Vec<Override>, Failure> {
-    let mut all = match plant {
-        Some(p) => ballplate_lab::overrides::load_plant_file(p).map_err(|e| Failure::input(e.0))?,
-        None => Vec::new(),
-    };
-    all.extend(overrides);
-    Ok(all)
+    /// Apply every key of a plant file (`plant.*` only, as `ballplate calibrate` writes it)
+    /// before the `--set` overrides.
+    #[arg(long, value_name = "FILE")]
+    plant: Option<PathBuf>,
+}
+
+impl LabArgs {
+    /// The plant file's keys followed by the `--set` overrides (so `--set` wins).
+    fn overrides(self) -> Result<Vec<Override>, Failure> {
+        let mut all = match &self.plant {
+            Some(p) => {
+                ballplate_lab::overrides::load_plant_file(p).map_err(|e| Failure::input(e.0))?
+            }
+            None => Vec::new(),
+        };
+        all.extend(self.overrides);
+        Ok(all)
+    }
 }
 
 /// An error with its exit code.
@@ -214,14 +201,13 @@ fn main() -> ExitCode {
         } => design_cmd::run(&target, json, emit_rust.as_deref()),
         Command::Run {
             scene,
-            overrides,
-            plant,
+            lab,
             rrd,
             csv,
             seed,
             json,
             pil,
-        } => with_plant(plant.as_deref(), overrides).and_then(|o| {
+        } => lab.overrides().and_then(|o| {
             run_cmd::run(&scene, &o, rrd.as_deref(), csv.as_deref(), seed, json, pil)
         }),
         Command::Replay {
@@ -229,24 +215,20 @@ fn main() -> ExitCode {
             json,
             scenes,
             jobs,
-            overrides,
-            plant,
-        } => with_plant(plant.as_deref(), overrides)
+            lab,
+        } => lab
+            .overrides()
             .and_then(|o| replay_cmd::run(&out, json, scenes.as_deref(), jobs, &o)),
-        Command::Check {
-            scene,
-            overrides,
-            plant,
-        } => with_plant(plant.as_deref(), overrides).and_then(|o| run_cmd::check(&scene, &o)),
+        Command::Check { scene, lab } => lab.overrides().and_then(|o| run_cmd::check(&scene, &o)),
         Command::Sweep {
             sweep,
             out,
             jobs,
             shard,
             json,
-            overrides,
-            plant,
-        } => with_plant(plant.as_deref(), overrides)
+            lab,
+        } => lab
+            .overrides()
             .and_then(|o| sweep_cmd::run(&sweep, &out, jobs, shard, json, &o)),
         Command::Calibrate {
             calibration,
@@ -254,9 +236,9 @@ fn main() -> ExitCode {
             jobs,
             seed,
             json,
-            overrides,
-            plant,
-        } => with_plant(plant.as_deref(), overrides)
+            lab,
+        } => lab
+            .overrides()
             .and_then(|o| calibrate_cmd::run(&calibration, &out, jobs, seed, json, &o)),
     };
     match result {

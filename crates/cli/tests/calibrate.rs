@@ -1,46 +1,18 @@
 //! `ballplate calibrate` and `--plant` from the command line: bad calibration files are refused
-//! in one line with exit 2 before anything runs; a small fit writes a plant file that `run`,
-//! `check` and `replay` accept, its JSON has the contract's fields, and the same seed gives
+//! in one line with exit 2 before anything runs; a small fit writes a plant file that `run`
+//! and `check` accept, its JSON has the contract's fields, and the same seed gives
 //! the same fit.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
 
-fn ballplate(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ballplate"))
-        .args(args)
-        .current_dir(repo())
-        .output()
-        .expect("the ballplate binary runs")
-}
+mod common;
 
-fn repo() -> PathBuf {
-    std::env::var_os("CARGO_MANIFEST_DIR")
-        .map_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")), PathBuf::from)
-        .join("../..")
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("ballplate-cal-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+use common::{assert_bad_input, ballplate, scratch};
 
 fn write(dir: &Path, name: &str, text: &str) -> String {
     let p = dir.join(name);
     std::fs::write(&p, text).unwrap();
     p.display().to_string()
-}
-
-fn assert_bad_input(out: &Output, must_name: &[&str]) {
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "stderr: {err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
-    for s in must_name {
-        assert!(err.contains(s), "error {err:?} does not name {s:?}");
-    }
-    assert!(!err.contains("panicked"), "{err}");
 }
 
 const SCENE: &str = "duration_s = 2.0\n[controller]\npreset = \"mpc3\"\n[setpoints]\nkind = \"steps\"\nsteps = [{ t_s = 0.0, x_mm = 20.0, y_mm = -10.0 }]\n";

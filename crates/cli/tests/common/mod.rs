@@ -1,0 +1,48 @@
+//! Helpers shared by the command-line tests.
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+pub fn ballplate(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ballplate"))
+        .args(args)
+        .current_dir(repo())
+        .output()
+        .expect("the ballplate binary runs")
+}
+
+/// The repository. From the environment cargo sets when it runs a test, not the compile-time
+/// value: a target folder shared between checkouts (as CI's is) can hold a test binary built in
+/// another checkout, whose baked-in path would name that checkout.
+pub fn repo() -> PathBuf {
+    std::env::var_os("CARGO_MANIFEST_DIR")
+        .map_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")), PathBuf::from)
+        .join("../..")
+}
+
+pub fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("ballplate-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+pub fn assert_bad_input(out: &Output, must_name: &[&str]) {
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "stderr: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(
+        err.trim_end().lines().count(),
+        1,
+        "error is not one line: {err}"
+    );
+    for s in must_name {
+        assert!(err.contains(s), "error {err:?} does not name {s:?}");
+    }
+    assert!(!err.contains("panicked"), "{err}");
+}
