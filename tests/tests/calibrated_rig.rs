@@ -1,7 +1,8 @@
-//! The committed calibration (`scenes/calibrated/paper_rig.toml` and its report) is what the
-//! code measures: every observation of the report, re-measured on the paper scenes with the
-//! committed plant, gives the report's value. A change of physics that moves the calibrated
-//! rig fails here until the calibration is run again.
+//! The committed calibrations (`scenes/calibrated/paper_rig.toml`, fitted on Tables 3 and 4,
+//! and `paper_table3.toml`, fitted on Table 3 alone, with their reports) are what the code
+//! measures: every observation of a report, re-measured on the paper scenes with the committed
+//! plant, gives the report's value, and so do its claims. A change of physics that moves a
+//! calibrated rig fails here until the calibration is run again.
 
 use ballplate_lab::calibrate::metric::{Measured, Metric};
 use ballplate_lab::overrides::{load_plant_file, load_scene};
@@ -9,15 +10,21 @@ use ballplate_lab::verdict::verdicts;
 use std::collections::HashMap;
 
 #[test]
-fn the_committed_calibration_report_is_what_the_code_measures() {
-    let plant = load_plant_file(&ballplate_tests::repo_path(
-        "scenes/calibrated/paper_rig.toml",
-    ))
+fn the_committed_calibration_reports_are_what_the_code_measures() {
+    for name in ["paper_rig", "paper_table3"] {
+        check_report(name);
+    }
+}
+
+fn check_report(name: &str) {
+    let plant = load_plant_file(&ballplate_tests::repo_path(&format!(
+        "scenes/calibrated/{name}.toml"
+    )))
     .unwrap();
     let report: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(ballplate_tests::repo_path(
-            "scenes/calibrated/paper_rig_report.json",
-        ))
+        &std::fs::read_to_string(ballplate_tests::repo_path(&format!(
+            "scenes/calibrated/{name}_report.json"
+        )))
         .unwrap(),
     )
     .unwrap();
@@ -30,12 +37,15 @@ fn the_committed_calibration_report_is_what_the_code_measures() {
     let runs: HashMap<String, ballplate_lab::RunResult> = std::thread::scope(|s| {
         let handles: Vec<_> = scenes
             .iter()
-            .map(|name| {
+            .map(|scene| {
                 let plant = &plant;
                 s.spawn(move || {
-                    let path = ballplate_tests::repo_path(&format!("scenes/paper/{name}.toml"));
-                    let scene = load_scene(&path, plant).unwrap();
-                    (name.clone(), ballplate_lab::run(&scene, None).unwrap())
+                    let path = ballplate_tests::repo_path(&format!("scenes/paper/{scene}.toml"));
+                    let scene_file = load_scene(&path, plant).unwrap();
+                    (
+                        scene.clone(),
+                        ballplate_lab::run(&scene_file, None).unwrap(),
+                    )
                 })
             })
             .collect();
@@ -52,12 +62,12 @@ fn the_committed_calibration_report_is_what_the_code_measures() {
         match (measured.as_f64(), reported.as_f64()) {
             (Some(a), Some(b)) => assert!(
                 (a - b).abs() <= 1e-9 * b.abs().max(1.0),
-                "{t}: measured {a}"
+                "{name}: {t}: measured {a}"
             ),
-            _ => assert_eq!(&measured, reported, "{t}"),
+            _ => assert_eq!(&measured, reported, "{name}: {t}"),
         }
     }
-    // On the calibrated rig the PI fades (its claim holds), unlike on today's lab.
+    // On both calibrated rigs the PI fades (its claim holds), unlike on today's lab.
     let named: Vec<_> = runs
         .values()
         .map(|r| (r.controller.clone(), r.metrics.clone()))
@@ -66,7 +76,7 @@ fn the_committed_calibration_report_is_what_the_code_measures() {
         .into_iter()
         .find(|v| v.controller == "pi")
         .unwrap();
-    assert!(pi.holds, "{}", pi.measured);
+    assert!(pi.holds, "{name}: {}", pi.measured);
     let holds = verdicts(&named).iter().filter(|v| v.holds).count();
     assert_eq!(
         holds,
@@ -75,6 +85,7 @@ fn the_committed_calibration_report_is_what_the_code_measures() {
             .unwrap()
             .iter()
             .filter(|c| c["holds"] == true)
-            .count()
+            .count(),
+        "{name}"
     );
 }
