@@ -40,7 +40,7 @@ fn viscous_rolling_resistance_turns_the_escaping_pi_into_a_fading_one() {
             .find(|v| v.controller == "pi")
             .unwrap();
         eprintln!(
-            "measured: c = {c} 1/s: PI {} at {:.2} s, envelope x {:.2} y {:.2}, verdict {} ({})",
+            "measured: c = {c} 1/s: PI {} at {:.2} s, envelope x {:?} y {:?}, verdict {} ({})",
             pi.end.as_str(),
             pi.duration_s,
             env.x,
@@ -59,6 +59,9 @@ fn viscous_rolling_resistance_turns_the_escaping_pi_into_a_fading_one() {
     assert!(!holds0, "a PI that leaves the plate is not 'slowly fading'");
     let (_, end3, env3, holds3) = map[1];
     assert_eq!(end3, End::Completed);
-    assert!(env3.x < 1.0 && env3.y < 1.0, "{env3:?}");
+    assert!(
+        env3.x.is_some_and(|r| r < 1.0) && env3.y.is_some_and(|r| r < 1.0),
+        "{env3:?}"
+    );
     assert!(holds3);
 }

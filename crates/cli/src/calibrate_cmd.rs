@@ -77,14 +77,19 @@ pub fn run(
             .map(|p| (p.key.clone(), json!(p.sensitivity.curvature)))
             .collect::<serde_json::Map<_, _>>()
     );
-    obj["wall_s"] = json!(wall_s);
-    obj["out"] = json!(out.display().to_string());
-    let text = serde_json::to_string_pretty(&obj).unwrap_or_default();
+    // The files hold only what the seed decides, so the same file and seed write the same
+    // bytes; the wall time goes to the terminal.
+    let file_text = serde_json::to_string_pretty(&obj).unwrap_or_default();
     write_atomically(&out.join("plant.toml"), report.plant_toml.as_bytes())?;
     write_atomically(&out.join("report.md"), report.to_markdown().as_bytes())?;
-    write_atomically(&out.join("report.json"), format!("{text}\n").as_bytes())?;
+    write_atomically(
+        &out.join("report.json"),
+        format!("{file_text}\n").as_bytes(),
+    )?;
     if json {
-        println!("{text}");
+        obj["wall_s"] = json!(wall_s);
+        obj["out"] = json!(out.display().to_string());
+        println!("{}", serde_json::to_string_pretty(&obj).unwrap_or_default());
     } else {
         println!(
             "{}: objective {:.4} after {} evaluations in {:.0} s",

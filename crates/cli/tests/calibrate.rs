@@ -154,6 +154,13 @@ fn a_small_fit_writes_a_plant_file_the_other_commands_accept() {
         assert!(a.get(key).is_some(), "no {key} in {a}");
     }
     assert_eq!(a["fitted"], b["fitted"], "same seed, different fit");
+    for file in ["plant.toml", "report.md", "report.json"] {
+        assert_eq!(
+            std::fs::read(d.join("a").join(file)).unwrap(),
+            std::fs::read(d.join("b").join(file)).unwrap(),
+            "{file} differs between two runs with the same seed"
+        );
+    }
     // 2 particles × (1 + 1) iterations + the best point again + a profile of up to 2 × 2
     // (a parameter at a bound is profiled on one side).
     let evaluations = a["evaluations"].as_u64().unwrap();

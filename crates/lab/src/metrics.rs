@@ -23,7 +23,7 @@
 //!   last third of its hold over the largest |e| in the middle third (steps whose middle third
 //!   stays inside the band are left out: nothing oscillates there); the median over the
 //!   steps. Below 1 an oscillation fades within a hold, above 1 it grows (the paper's PI:
-//!   "slowly fading huge oscillations"). NaN when no step has an oscillation to measure.
+//!   "slowly fading huge oscillations"). None when no step has an oscillation to measure.
 //! - **Completed**: the run reached its planned end (the ball stayed on the plate).
 
 use crate::trace::TraceRow;
@@ -77,8 +77,8 @@ pub struct Metrics {
     /// error a P or PD controller leaves.
     pub steady_error_mm: Xy<f64>,
     /// Median over the steps of (peak |e| in the last third of a hold) / (peak |e| in its
-    /// middle third): < 1 fading, > 1 growing; NaN without an oscillation to measure.
-    pub envelope_ratio: Xy<f64>,
+    /// middle third): < 1 fading, > 1 growing; None without an oscillation to measure.
+    pub envelope_ratio: Xy<Option<f64>>,
     /// The run reached its planned end.
     pub completed: bool,
 }
@@ -86,7 +86,7 @@ pub struct Metrics {
 /// Computes the metrics of a run. `changes` are the set-point change times (s); `completed`
 /// says whether the run reached its planned end.
 pub fn compute(rows: &[TraceRow], changes: &[f64], s: &MetricSettings, completed: bool) -> Metrics {
-    let axis = |n: usize| -> (f64, Vec<Option<f64>>, f64, f64, f64, f64) {
+    let axis = |n: usize| -> (f64, Vec<Option<f64>>, f64, f64, f64, Option<f64>) {
         let ise = rows
             .iter()
             .map(|r| {
@@ -159,9 +159,9 @@ pub fn compute(rows: &[TraceRow], changes: &[f64], s: &MetricSettings, completed
         }
         envelope.sort_by(f64::total_cmp);
         let envelope_median = match envelope.len() {
-            0 => f64::NAN,
-            k if k % 2 == 1 => envelope[k / 2],
-            k => 0.5 * (envelope[k / 2 - 1] + envelope[k / 2]),
+            0 => None,
+            k if k % 2 == 1 => Some(envelope[k / 2]),
+            k => Some(0.5 * (envelope[k / 2 - 1] + envelope[k / 2])),
         };
         let effort = rows
             .windows(2)
@@ -404,11 +404,11 @@ mod tests {
             let m = compute(&r, &[0.0], &MetricSettings::default(), true);
             let expected = (sigma * 10.0 / 3.0).exp();
             assert!(
-                (m.envelope_ratio.x / expected - 1.0).abs() < 0.1,
-                "σ = {sigma}: {} vs {expected}",
+                (m.envelope_ratio.x.unwrap() / expected - 1.0).abs() < 0.1,
+                "σ = {sigma}: {:?} vs {expected}",
                 m.envelope_ratio.x
             );
-            assert!(m.envelope_ratio.y.is_nan());
+            assert_eq!(m.envelope_ratio.y, None);
         }
     }
 

@@ -103,20 +103,23 @@ pub fn verdicts(runs: &[(String, Metrics)]) -> Vec<Verdict> {
     if let (Some(m), Some(pid)) = (get("pi"), get("pid")) {
         // "Slowly fading": the run completes (the ball stays on the plate) and within the
         // holds the oscillation's envelope shrinks, while it never settles.
-        let envelope = m.envelope_ratio.x.max(m.envelope_ratio.y);
+        // The larger of the axes that oscillate; no oscillation to measure does not fade.
+        let env = [m.envelope_ratio.x, m.envelope_ratio.y];
+        let fading = env.iter().any(Option::is_some) && env.iter().flatten().all(|r| *r < 1.0);
+        let text = |r: Option<f64>| r.map_or("–".into(), |r| format!("{r:.2}"));
         push(
             "pi",
             "huge slowly fading oscillations, never settles, worse than PID",
-            m.completed && envelope < 1.0 && !settles(m) && total_ise(m) > total_ise(pid),
+            m.completed && fading && !settles(m) && total_ise(m) > total_ise(pid),
             format!(
-                "{}, envelope ratio x {:.2} y {:.2} (< 1 fades), ISE {:.1} vs PID {:.1}, {}",
+                "{}, envelope ratio x {} y {} (< 1 fades), ISE {:.1} vs PID {:.1}, {}",
                 if m.completed {
                     "completed"
                 } else {
                     "the ball left the plate"
                 },
-                m.envelope_ratio.x,
-                m.envelope_ratio.y,
+                text(m.envelope_ratio.x),
+                text(m.envelope_ratio.y),
                 total_ise(m),
                 total_ise(pid),
                 settle_text(m)
