@@ -96,6 +96,8 @@ enum Command {
     /// Fit one plant to a rig's observations (metric targets, recorded runs) and write it as a
     /// plant file with a report.
     Calibrate {
+        /// A calibration file: the plant keys to fit with their bounds, and the observations
+        /// (format: scenes/calibration/README.md).
         calibration: PathBuf,
         #[arg(long, value_name = "DIR", default_value = "out/calibration")]
         out: PathBuf,
