@@ -32,7 +32,9 @@ GRID = {
 
 
 def replay(binary, out, values):
-    args = [binary, "replay", "--json", "--out", out]
+    # The grid varies the ideal lab (the twin's defaults), as when the results were made; the
+    # paper scenes themselves now carry the calibrated rig.
+    args = [binary, "replay", "--json", "--out", out, "--plant", "scenes/labs/ideal_lab.toml"]
     for key, value in values.items():
         args += ["--set", f"{key}={value}"]
     done = subprocess.run(args, capture_output=True, text=True)

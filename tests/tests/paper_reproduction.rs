@@ -1,4 +1,5 @@
-//! The paper's experiments on the twin, with the default plant (one plant for all scenes:
+//! The paper's experiments on the twin's ideal lab (`scenes/labs/ideal_lab.toml`: the
+//! defaults, one plant for all scenes:
 //! only the controller differs, as in the lab). Each test is a claim of §5 that the twin
 //! reproduces; the claims it does not reproduce are listed in the README with the reason, and
 //! `linear_model_findings.rs` shows that those follow from the paper's own model and gains.
@@ -33,7 +34,12 @@ fn runs() -> &'static HashMap<&'static str, RunResult> {
                 .map(|name| {
                     let path = root.join(format!("{name}.toml"));
                     s.spawn(move || {
-                        let scene = Scene::load(&path).unwrap();
+                        // The paper scenes on the ideal lab: the claims below are about the
+                        // twin against the paper's model.
+                        let scene = match name.strip_prefix("paper/") {
+                            Some(paper) => ballplate_tests::paper_on_ideal_lab(paper, &[]),
+                            None => Scene::load(&path).unwrap(),
+                        };
                         (*name, run(&scene, None).unwrap())
                     })
                 })

@@ -49,8 +49,11 @@ fn literal_and_reduced_mpc_give_the_same_run() {
     let reduced = study("mpc3_median"); // median filter, reduced law
     let scene_path = ballplate_tests::repo_path("scenes/studies/mpc3_literal.toml");
     let literal = run(&Scene::load(&scene_path).unwrap(), None).unwrap();
-    let paper = ballplate_tests::repo_path("scenes/paper/fig05_mpc3.toml");
-    let reduced_mean = run(&Scene::load(&paper).unwrap(), None).unwrap();
+    let reduced_mean = run(
+        &ballplate_tests::paper_on_ideal_lab("fig05_mpc3", &[]),
+        None,
+    )
+    .unwrap();
     // Same plant, seed and filter: the two forms of eq. 34 differ by f32 rounding only, which
     // can flip a PWM tick now and then; the ISE must agree to 1 %.
     let (a, b) = (literal.metrics.ise, reduced_mean.metrics.ise);
@@ -70,7 +73,7 @@ fn breakaway_resistance_barely_changes_the_mpc2_stall() {
     // ends a stall is a servo step, not the drive outgrowing μ_s.
     let base = study("mpc2_breakaway");
     let paper = run(
-        &Scene::load(&ballplate_tests::repo_path("scenes/paper/fig04_mpc2.toml")).unwrap(),
+        &ballplate_tests::paper_on_ideal_lab("fig04_mpc2", &[]),
         None,
     )
     .unwrap();
@@ -109,15 +112,9 @@ fn neither_reading_of_the_pid_units_fits_pd_and_pid_together() {
     assert!(pd.ise.x + pd.ise.y < pid.ise.x + pid.ise.y);
 
     let paper = |name: &str| {
-        run(
-            &Scene::load(&ballplate_tests::repo_path(&format!(
-                "scenes/paper/{name}.toml"
-            )))
-            .unwrap(),
-            None,
-        )
-        .unwrap()
-        .metrics
+        run(&ballplate_tests::paper_on_ideal_lab(name, &[]), None)
+            .unwrap()
+            .metrics
     };
     let paper_pid = paper("fig09_pid");
     assert!(paper_pid.settling_s.x.is_none() && paper_pid.settling_s.y.is_none());

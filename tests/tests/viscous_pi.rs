@@ -1,11 +1,11 @@
 //! The hypothesis behind the viscous rolling resistance, tested on the twin: a PI loop around
 //! a double integrator is unstable (s³ + CK s + CK/T_i has no s² term), so the paper's PI can
-//! only fade, as Fig. 7 shows, if the rig damps the ball's speed. With the default lab the PI
+//! only fade, as Fig. 7 shows, if the rig damps the ball's speed. On the ideal lab the PI
 //! ball leaves the plate; a viscous rolling resistance of 0.3 1/s alone keeps it on (near the
 //! paper's ISE) and its oscillation fades within the holds, so the PI verdict — which holds
 //! only for a completed run with a shrinking envelope — holds.
 
-use ballplate_lab::overrides::{Override, load_scene};
+use ballplate_lab::overrides::Override;
 use ballplate_lab::verdict::verdicts;
 use ballplate_lab::{End, run};
 
@@ -17,8 +17,7 @@ fn pi_and_pid(c: f64) -> Vec<(String, ballplate_lab::RunResult)> {
     ["fig07_pi", "fig09_pid"]
         .iter()
         .map(|n| {
-            let path = ballplate_tests::repo_path(&format!("scenes/paper/{n}.toml"));
-            let r = run(&load_scene(&path, &o).unwrap(), None).unwrap();
+            let r = run(&ballplate_tests::paper_on_ideal_lab(n, &o), None).unwrap();
             (r.controller.clone(), r)
         })
         .collect()

@@ -347,11 +347,19 @@ fn sweep_runs_the_grid_and_shards_split_it() {
 fn run_set_is_the_same_as_the_line_in_the_scene_file() {
     let dir = scratch("set");
     let base = std::fs::read_to_string(repo().join("scenes/paper/fig04_mpc2.toml")).unwrap();
-    let edited = scene_with(
-        &dir,
-        "edited.toml",
-        &format!("{base}\n[plant.ball]\nrolling_resistance = 0.0\n"),
-    );
+    // The same scene with its rolling-resistance line changed.
+    assert!(base.contains("\nrolling_resistance = "), "{base}");
+    let text: Vec<&str> = base
+        .lines()
+        .map(|l| {
+            if l.starts_with("rolling_resistance = ") {
+                "rolling_resistance = 0.0"
+            } else {
+                l
+            }
+        })
+        .collect();
+    let edited = scene_with(&dir, "edited.toml", &(text.join("\n") + "\n"));
     let csv = |name: &str| dir.join(name).to_str().unwrap().to_string();
     let by_file = json(&ballplate(&[
         "run",
@@ -405,6 +413,8 @@ fn replay_set_changes_the_shared_lab_and_keeps_the_controllers() {
         "--out",
         dir.to_str().unwrap(),
         "--json",
+        "--plant",
+        "scenes/labs/ideal_lab.toml",
         "--set",
         "plant.ball.rolling_resistance=0.0",
         "--set",
@@ -416,12 +426,14 @@ fn replay_set_changes_the_shared_lab_and_keeps_the_controllers() {
     assert_eq!(v["scores"]["settling_pattern"]["of"], 9);
     let rho = v["scores"]["spearman_ise"].as_f64().unwrap();
     assert!((-1.0..=1.0).contains(&rho), "{rho}");
+    // The plant file's keys come first, then the --set ones (which win).
+    let overrides = v["overrides"].as_array().unwrap();
     assert_eq!(
-        v["overrides"],
-        serde_json::json!([
-            "plant.ball.rolling_resistance=0.0",
-            "plant.servo.deadband_us=0.0"
-        ])
+        overrides[overrides.len() - 2..],
+        [
+            serde_json::json!("plant.ball.rolling_resistance=0.0"),
+            serde_json::json!("plant.servo.deadband_us=0.0")
+        ]
     );
     let mpc2 = runs.iter().find(|r| r["controller"] == "mpc2").unwrap();
     assert_eq!(mpc2["stalls"], 0, "{mpc2}");
