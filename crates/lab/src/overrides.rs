@@ -110,34 +110,27 @@ pub fn load_plant_file(path: &Path) -> Result<Vec<Override>, SceneError> {
             path.display()
         ))
     })?;
-    plant_overrides(&text).map_err(|m| SceneError(format!("{}: {m}", path.display())))
+    plant_overrides(&text, path)
 }
 
-/// The overrides of a plant fragment's text (see [`load_plant_file`]).
-pub fn plant_overrides(text: &str) -> Result<Vec<Override>, String> {
-    let table: toml::Table = toml::from_str(text).map_err(|e| {
-        let line = e
-            .span()
-            .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
-        let msg = e.message().trim().replace('\n', " ");
-        match line {
-            Some(l) => format!("line {l}: {msg}"),
-            None => msg,
-        }
-    })?;
+/// The overrides of a plant fragment's text; `path` names it in errors (see
+/// [`load_plant_file`]).
+pub fn plant_overrides(text: &str, path: &Path) -> Result<Vec<Override>, SceneError> {
+    let table: toml::Table = toml::from_str(text).map_err(|e| toml_error(text, path, &e))?;
+    let err = |m: String| SceneError(format!("{}: {m}", path.display()));
     let mut out = Vec::new();
     for (key, value) in table {
         match value {
             toml::Value::Table(t) if key == "plant" => flatten("plant", t, &mut out),
             _ => {
-                return Err(format!(
+                return Err(err(format!(
                     "key {key}: a plant file holds only plant.* keys (a [plant] table)"
-                ));
+                )));
             }
         }
     }
     if out.is_empty() {
-        return Err("holds no plant.* key".into());
+        return Err(err("holds no plant.* key".into()));
     }
     Ok(out)
 }

@@ -251,6 +251,13 @@ impl Scene {
             .map_err(|m| SceneError(format!("{}: {m}", path.display())))
     }
 
+    /// The control period T_s [s]: the controller's own, or the design default (0.05 s).
+    pub fn control_period(&self) -> f64 {
+        self.controller
+            .ts_s
+            .unwrap_or(ballplate_design::DesignOptions::default().ts)
+    }
+
     /// Checks every number against its meaning. The message names the key.
     pub fn validate(&self) -> Result<(), String> {
         positive(self.duration_s, "duration_s")?;
@@ -312,10 +319,7 @@ impl Scene {
                 ));
             }
         }
-        let ts = self
-            .controller
-            .ts_s
-            .unwrap_or(ballplate_design::DesignOptions::default().ts);
+        let ts = self.control_period();
         steps_per_period(ts, self.plant.physics.dt_s)?;
         if self.duration_s < ts {
             return Err(format!(

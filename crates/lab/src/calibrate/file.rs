@@ -316,7 +316,7 @@ impl Calibration {
             let csv = dir.join(&t.csv);
             let recorded = trajectory::read_csv(&csv)
                 .map_err(|m| err(format!("{name}: {}: {m}", csv.display())))?;
-            let ts = cal.scenes[scene].scene.controller.ts_s.unwrap_or(0.05);
+            let ts = cal.scenes[scene].scene.control_period();
             recorded
                 .check_against(&cal.scenes[scene].scene, ts)
                 .map_err(|m| err(format!("{name}: {}: {m}", csv.display())))?;

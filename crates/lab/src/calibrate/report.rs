@@ -133,7 +133,7 @@ pub fn spearman(a: &[f64], b: &[f64]) -> Option<f64> {
 
 /// The plant fragment: the base `plant.*` overrides and the fitted keys, each written with
 /// its whole value as the first scene resolves it (an indexed fit writes its whole array).
-pub fn plant_fragment(cal: &Calibration, values: &[f64]) -> Result<String, String> {
+pub fn plant_fragment(cal: &Calibration, values: &[f64], seed: u64) -> Result<String, String> {
     let scene = cal.scene_with(0, values).map_err(|e| e.0)?;
     let full: toml::Table = toml::from_str(&scene.to_toml().map_err(|e| e.0)?)
         .map_err(|e| format!("cannot read the scene back: {e}"))?;
@@ -160,7 +160,7 @@ pub fn plant_fragment(cal: &Calibration, values: &[f64]) -> Result<String, Strin
     }
     let body = toml::to_string(&out).map_err(|e| format!("cannot write the plant: {e}"))?;
     Ok(format!(
-        "# Fitted by `ballplate calibrate {}` (seed 0). Use with --plant FILE.\n{body}",
+        "# Fitted by `ballplate calibrate {}` (seed {seed}). Use with --plant FILE.\n{body}",
         cal.path.display()
     ))
 }
@@ -273,8 +273,7 @@ impl Report {
             .filter(|r| r.seed.is_none())
             .map(|r| (r.controller.clone(), r.metrics.clone()))
             .collect();
-        let mut plant_toml = plant_fragment(cal, &fit.values)?;
-        plant_toml = plant_toml.replacen("(seed 0)", &format!("(seed {})", fit.seed), 1);
+        let plant_toml = plant_fragment(cal, &fit.values, fit.seed)?;
         // The fragment must read back as a plant file that gives the fitted plant.
         check_fragment(cal, &fit.values, &plant_toml)?;
         Ok(Report {
@@ -440,7 +439,7 @@ impl Report {
 
 /// Reads `text` back as a plant file and checks that it gives the fitted plant.
 fn check_fragment(cal: &Calibration, values: &[f64], text: &str) -> Result<(), String> {
-    let o = overrides::plant_overrides(text)
+    let o = overrides::plant_overrides(text, std::path::Path::new("plant.toml"))
         .map_err(|e| format!("the plant fragment does not read back: {e}"))?;
     let s = &cal.scenes[0];
     let from_fragment = overrides::parse_scene(&s.text, &s.path, &o).map_err(|e| e.0)?;
