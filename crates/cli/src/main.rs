@@ -9,6 +9,7 @@ mod paper;
 mod parallel;
 mod replay_cmd;
 mod run_cmd;
+mod scene_cmd;
 mod sweep_cmd;
 
 use ballplate_lab::overrides::Override;
@@ -75,6 +76,27 @@ enum Command {
     /// Validate a scene file.
     Check {
         scene: PathBuf,
+        #[command(flatten)]
+        lab: LabArgs,
+    },
+    /// Print a scene as it runs (every default filled in), or the whole default scene with
+    /// each key's unit, range and source.
+    Scene {
+        /// A scene file (omit with --defaults, --reference or --schema).
+        #[arg(required_unless_present_any = ["defaults", "reference", "schema"])]
+        scene: Option<PathBuf>,
+        /// Print the default scene, every key commented with its unit, range and source.
+        #[arg(long, conflicts_with_all = ["scene", "reference", "schema"])]
+        defaults: bool,
+        /// Comment every key of SCENE with its unit, range and meaning.
+        #[arg(long, requires = "scene")]
+        comments: bool,
+        /// Print the reference page of every file key (scenes/README.md).
+        #[arg(long, conflicts_with_all = ["scene", "schema"])]
+        reference: bool,
+        /// Print the JSON Schema of one kind of file: scene, sweep, calibration or plant.
+        #[arg(long, value_name = "KIND", conflicts_with = "scene")]
+        schema: Option<String>,
         #[command(flatten)]
         lab: LabArgs,
     },
@@ -222,6 +244,23 @@ fn main() -> ExitCode {
             .overrides()
             .and_then(|o| replay_cmd::run(&out, json, scenes.as_deref(), jobs, &o)),
         Command::Check { scene, lab } => lab.overrides().and_then(|o| run_cmd::check(&scene, &o)),
+        Command::Scene {
+            scene,
+            defaults,
+            comments,
+            reference,
+            schema,
+            lab,
+        } => lab.overrides().and_then(|o| {
+            let show = match (&scene, &schema) {
+                _ if defaults => scene_cmd::Show::Defaults,
+                _ if reference => scene_cmd::Show::Reference,
+                (_, Some(kind)) => scene_cmd::Show::Schema(kind),
+                (Some(path), None) => scene_cmd::Show::Scene { path, comments },
+                (None, None) => scene_cmd::Show::Defaults,
+            };
+            scene_cmd::run(show, &o)
+        }),
         Command::Sweep {
             sweep,
             out,

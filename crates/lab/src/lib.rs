@@ -11,6 +11,7 @@ pub mod pil;
 pub mod runner;
 pub mod scene;
 pub mod schedule;
+pub mod schema;
 pub mod sweep;
 pub mod trace;
 pub mod verdict;

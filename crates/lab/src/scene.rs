@@ -5,37 +5,55 @@
 use crate::metrics::MetricSettings;
 use crate::schedule::SetpointSchedule;
 use ballplate_twin::PlantParams;
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// A whole experiment.
-#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Scene {
-    /// Short name, used for output files; defaults to the file stem.
+    /// Short name, used for output files. Default: the file's stem.
     #[serde(default)]
     pub name: String,
+    /// One line on what the scene shows (recorded with the run). Default: empty.
     #[serde(default)]
     pub description: String,
+    /// Length of the run in simulated time, at least one control period and at most one day.
+    /// Default 60: the paper's figures show 60 s runs.
     #[serde(default = "default_duration")]
+    #[schemars(extend("x-unit" = "s", "exclusiveMinimum" = 0, "maximum" = 86400))]
     pub duration_s: f64,
+    /// Seed of every random draw (panel noise and errors); the same scene and seed give the
+    /// same run. Default 0.
     #[serde(default)]
+    #[schemars(extend("x-unit" = "1"))]
     pub seed: u64,
+    /// The controller that runs (the paper's presets, §3 and §5).
     pub controller: ControllerSpec,
+    /// The set-point trajectory. Default: six steps held 10 s each (the paper does not print
+    /// its schedule; see `crates/lab/src/schedule.rs`).
     #[serde(default)]
     pub setpoints: SetpointSchedule,
+    /// Where the ball starts.
     #[serde(default)]
     pub initial: InitialSpec,
+    /// The plant: ball, plate, linkage, servos, PWM, panel and physics settings.
     #[serde(default)]
     pub plant: PlantParams,
+    /// The §4.1 sample filters of the controller.
     #[serde(default)]
     pub filters: FilterSpec,
+    /// Noise assumptions of the Kalman filter's design.
     #[serde(default)]
     pub kalman: KalmanSpec,
+    /// Limits of the constraint projection (eq. 32-33, 36).
     #[serde(default)]
     pub constraints: ConstraintSpec,
+    /// The firmware's PWM scaling (Listing 1).
     #[serde(default)]
     pub pwm: PwmSpec,
+    /// Definitions the run's metrics use (settling band, stall).
     #[serde(default)]
     pub metrics: MetricSpec,
 }
@@ -44,60 +62,104 @@ fn default_duration() -> f64 {
     60.0
 }
 
-/// The controller: a preset of the paper plus overrides, or `open_loop`.
-#[derive(Clone, Debug, Default, PartialEq, Deserialize, Serialize)]
+/// The controller: a preset of the paper plus overrides, or `open_loop`. An unset key takes
+/// the preset's value (`ballplate design PRESET --json` prints them).
+#[derive(Clone, Debug, Default, PartialEq, Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerSpec {
-    /// `p`, `pi`, `pd`, `pid`, `lqr1`, `lqr2`, `lqr3`, `mpc1`, `mpc2`, `mpc3` or `open_loop`.
+    /// The paper's controller (§3, §5) or `open_loop` (servo angles from `schedule`).
+    #[schemars(extend("enum" = ["p", "pi", "pd", "pid", "lqr1", "lqr2", "lqr3", "mpc1", "mpc2", "mpc3", "open_loop"]))]
     pub preset: String,
-    /// MPC law form: `reduced` (default) or `literal`.
+    /// MPC law form: `reduced` (the few gains of eq. 35, default) or `literal` (the whole
+    /// K_nu product of eq. 34).
+    #[schemars(extend("enum" = ["reduced", "literal"]))]
     pub law: Option<String>,
-    /// Design model: `zoh` (default, what the paper's gains come from) or `euler` (eq. 21).
+    /// Design model: `zoh` (default: the exact zero-order hold the paper's gains come from) or
+    /// `euler` (the form eq. 21 prints).
+    #[schemars(extend("enum" = ["zoh", "euler"]))]
     pub discretisation: Option<String>,
-    /// Control period T_s, s (default 0.05).
+    /// Control period T_s; a whole number of physics steps (`plant.physics.dt_s`). Unset: 0.05
+    /// (§4.1, TIM3 at 20 Hz).
+    #[schemars(extend("x-unit" = "s", "exclusiveMinimum" = 0))]
     pub ts_s: Option<f64>,
-    /// MPC prediction and control horizons, move weights λ and output weight ψ.
+    /// MPC prediction horizon N. Unset: the preset's (§5).
+    #[schemars(extend("x-unit" = "1"))]
     pub n: Option<usize>,
+    /// MPC control horizon N_u. Unset: the preset's (§5).
+    #[schemars(extend("x-unit" = "1"))]
     pub nu: Option<usize>,
+    /// MPC move weights λ per axis [x, y] (eq. 25). Unset: the preset's (§5).
+    #[schemars(extend("x-unit" = "1/rad²"), inner(range(min = 0)))]
     pub lambda: Option<[f64; 2]>,
+    /// MPC output weight ψ (eq. 25). Unset: the preset's (§5).
+    #[schemars(extend("x-unit" = "1/m²", "minimum" = 0))]
     pub psi: Option<f64>,
-    /// LQR weights Q = diag(q), R = diag(r).
+    /// LQR state weights Q = diag(q) (SI states: m, m/s, per axis). Unset: the preset's (§5).
+    #[schemars(extend("x-unit" = "SI"), inner(range(min = 0)))]
     pub q: Option<[f64; 4]>,
+    /// LQR input weights R = diag(r). Unset: the preset's (§5).
+    #[schemars(extend("x-unit" = "1/rad²"), inner(range(min = 0)))]
     pub r: Option<[f64; 2]>,
-    /// LQR by pole placement: closed-loop poles [re, im] per axis (a conjugate pair each).
+    /// LQR by pole placement: closed-loop poles [re, im] per axis, each a conjugate pair, in
+    /// the z-plane. Unset: the preset's weights decide.
+    #[schemars(extend("x-unit" = "1"))]
     pub poles: Option<[[f64; 2]; 2]>,
-    /// PID settings per axis [x, y] in the paper's units (error mm, output degrees, s).
+    /// PID gains per axis [x, y] in the paper's units (error mm in, arm degrees out). Unset:
+    /// the preset's (Table 2).
+    #[schemars(extend("x-unit" = "°/mm"), inner(range(min = 0)))]
     pub k: Option<[f64; 2]>,
+    /// PID integral times T_i per axis [x, y]. Unset: the preset's (Table 2).
+    #[schemars(extend("x-unit" = "s"), inner(range(min = 0)))]
     pub ti: Option<[f64; 2]>,
+    /// PID derivative times T_d per axis [x, y]. Unset: the preset's (Table 2).
+    #[schemars(extend("x-unit" = "s"), inner(range(min = 0)))]
     pub td: Option<[f64; 2]>,
-    /// `open_loop`: servo-arm angles held from each step's time on.
+    /// `open_loop` only: servo-arm angles held from each step's time on. Default: none.
     #[serde(default)]
     pub schedule: Vec<OpenLoopStep>,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize)]
+/// One open-loop step: the arm angles from `t_s` on.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct OpenLoopStep {
+    /// Time the step starts.
+    #[schemars(extend("x-unit" = "s"))]
     pub t_s: f64,
+    /// Servo-arm angle ϕ of the x axis.
+    #[schemars(extend("x-unit" = "°"))]
     pub phi_deg: f64,
+    /// Servo-arm angle θ of the y axis.
+    #[schemars(extend("x-unit" = "°"))]
     pub theta_deg: f64,
 }
 
-#[derive(Clone, Copy, Debug, Default, PartialEq, Deserialize, Serialize)]
+/// Where the ball starts.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct InitialSpec {
-    /// Where the ball starts, at rest, mm from the panel centre.
+    /// Position [x, y] of the ball at rest at t = 0, from the panel centre; on the panel
+    /// (|x| < width/2, |y| < height/2). Default [0, 0]: the paper's runs start at the centre.
     #[serde(default)]
+    #[schemars(extend("x-unit" = "mm"))]
     pub ball_mm: [f64; 2],
 }
 
 /// The §4.1 sample filters.
-#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct FilterSpec {
-    /// `mean` (eq. 37) or `median`.
+    /// How one period's panel samples become one position: `mean` (eq. 37, the paper's) or
+    /// `median`. Default `mean`.
+    #[schemars(extend("enum" = ["mean", "median"]))]
     pub averaging: String,
+    /// A sample further than this from the last good one is a false reading and is dropped.
+    /// Default 20: chosen; the ball moves < 1 mm per 1 ms sample even at 0.5 m/s.
+    #[schemars(extend("x-unit" = "mm", "exclusiveMinimum" = 0))]
     pub jump_threshold_mm: f64,
+    /// After this many dropped samples in a row the filter accepts the new position (the ball
+    /// really moved). Default 25: chosen, half a period.
+    #[schemars(extend("x-unit" = "sample"))]
     pub reacquire_after: u16,
 }
 
@@ -106,28 +168,36 @@ impl Default for FilterSpec {
         let f = ballplate_control::FilterConfig::paper();
         Self {
             averaging: "mean".into(),
-            jump_threshold_mm: f64::from(f.jump_threshold_m) * 1e3,
+            // In µm steps: the f32 threshold read back as f64 is 19.99999955 mm.
+            jump_threshold_mm: (f64::from(f.jump_threshold_m) * 1e6).round() / 1e3,
             reacquire_after: f.reacquire_after,
         }
     }
 }
 
-/// Noise assumptions of the Kalman filter design (`None` = the design's defaults).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Deserialize, Serialize)]
+/// Noise assumptions of the Kalman filter design (unset = the design's defaults).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct KalmanSpec {
-    /// Standard deviation of the white acceleration disturbance, m/s².
+    /// Standard deviation of the white acceleration disturbance. Unset: the design's default
+    /// (`crates/design/src/kalman.rs`).
+    #[schemars(extend("x-unit" = "m/s²", "exclusiveMinimum" = 0))]
     pub sigma_accel: Option<f64>,
-    /// Standard deviation of the filtered position measurement, mm.
+    /// Standard deviation of the filtered position measurement. Unset: the design's default.
+    #[schemars(extend("x-unit" = "mm", "exclusiveMinimum" = 0))]
     pub sigma_position_mm: Option<f64>,
 }
 
-/// Eq. 32-33 limits for the projection of eq. 36, degrees.
-#[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize)]
+/// Eq. 32-33 limits for the projection of eq. 36.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct ConstraintSpec {
+    /// Largest servo-arm angle |ϕ|, |θ|. Default 20 (eq. 38-39); at most 60, the servo's travel
+    /// (§4.1).
+    #[schemars(extend("x-unit" = "°", "exclusiveMinimum" = 0, "maximum" = 60))]
     pub u_max_deg: f64,
-    /// Largest move per period; absent = no rate constraint (the paper's setting).
+    /// Largest move per period |Δu|. Unset (default): no rate constraint, the paper's setting.
+    #[schemars(extend("x-unit" = "°", "exclusiveMinimum" = 0))]
     pub du_max_deg: Option<f64>,
 }
 
@@ -141,12 +211,21 @@ impl Default for ConstraintSpec {
 }
 
 /// The firmware's PWM scaling (Listing 1).
-#[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct PwmSpec {
+    /// Compare ticks per degree of arm angle. Default 10 (Listing 1: u·10·180/π).
+    #[schemars(extend("x-unit" = "tick/°", "exclusiveMinimum" = 0))]
     pub ticks_per_degree: f64,
+    /// Compare value at u = 0 per axis [x, y]. Default [1150, 1100] (Listing 1).
+    #[schemars(extend("x-unit" = "tick"))]
     pub offset_ticks: [f64; 2],
+    /// Smallest compare value per axis; at most `max_ticks`. Default [900, 900]: the servo's
+    /// shortest pulse (§4.1).
+    #[schemars(extend("x-unit" = "tick"))]
     pub min_ticks: [u16; 2],
+    /// Largest compare value per axis. Default [1300, 1300] (Listing 1's clamp).
+    #[schemars(extend("x-unit" = "tick"))]
     pub max_ticks: [u16; 2],
 }
 
@@ -162,11 +241,21 @@ impl Default for PwmSpec {
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize)]
+/// Definitions the metrics use.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct MetricSpec {
+    /// Settling band: an axis has settled when it stays within this of its set-point. Default
+    /// 3: chosen, below the "few millimetres" by which MPC2's ball stalls (§5) and above the
+    /// filtered panel noise; Table 4 does not state its band.
+    #[schemars(extend("x-unit" = "mm", "exclusiveMinimum" = 0))]
     pub settling_band_mm: f64,
+    /// Shortest rest outside the settling band, while a set-point is held, that counts as a
+    /// stall. Default 1: chosen.
+    #[schemars(extend("x-unit" = "s", "exclusiveMinimum" = 0))]
     pub stall_min_s: f64,
+    /// Speed below which the ball counts as at rest. Default 2: chosen.
+    #[schemars(extend("x-unit" = "mm/s", "exclusiveMinimum" = 0))]
     pub rest_speed_mm_s: f64,
 }
 

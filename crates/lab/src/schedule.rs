@@ -7,38 +7,62 @@
 //! Table 3's magnitudes with ISE in squared centimetres), all within 25 mm of the panel
 //! centre, far from the 322 × 247 mm panel's rims.
 
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 /// One piecewise-constant set-point, from `t_s` on, in millimetres (the paper's plots' unit).
-#[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Step {
+    /// Time the set-point takes this value; each step no earlier than the one before.
+    #[schemars(extend("x-unit" = "s"))]
     pub t_s: f64,
+    /// Set-point x from the panel centre.
+    #[schemars(extend("x-unit" = "mm"))]
     pub x_mm: f64,
+    /// Set-point y from the panel centre.
+    #[schemars(extend("x-unit" = "mm"))]
     pub y_mm: f64,
 }
 
 /// A set-point trajectory.
-#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize, JsonSchema)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum SetpointSchedule {
     /// Piecewise-constant steps; before the first step the set-point is the panel centre.
-    Steps { steps: Vec<Step> },
+    Steps {
+        /// The steps, in time order.
+        steps: Vec<Step>,
+    },
     /// A square wave: the set-point jumps between the corners of a rectangle centred on
     /// `centre_mm`, one corner every `period_s / 4`, counter-clockwise.
     Square {
+        /// Time for the whole round of four corners.
+        #[schemars(extend("x-unit" = "s", "exclusiveMinimum" = 0))]
         period_s: f64,
+        /// Half the rectangle's size [x, y].
+        #[schemars(extend("x-unit" = "mm"))]
         half_size_mm: [f64; 2],
+        /// Centre of the rectangle [x, y] from the panel centre. Default [0, 0].
         #[serde(default)]
+        #[schemars(extend("x-unit" = "mm"))]
         centre_mm: [f64; 2],
     },
     /// A circle traversed counter-clockwise, updated every `update_s` (TIM4's period).
     Circle {
+        /// Time for one round.
+        #[schemars(extend("x-unit" = "s", "exclusiveMinimum" = 0))]
         period_s: f64,
+        /// Radius of the circle.
+        #[schemars(extend("x-unit" = "mm"))]
         radius_mm: f64,
+        /// Centre [x, y] from the panel centre. Default [0, 0].
         #[serde(default)]
+        #[schemars(extend("x-unit" = "mm"))]
         centre_mm: [f64; 2],
+        /// Time between set-point updates. Default 0.05: TIM4 at the control rate (§4.2).
         #[serde(default = "default_update_s")]
+        #[schemars(extend("x-unit" = "s", "exclusiveMinimum" = 0))]
         update_s: f64,
     },
 }

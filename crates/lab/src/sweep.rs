@@ -15,23 +15,34 @@
 
 use crate::overrides::{self, Override};
 use crate::scene::{Scene, SceneError};
+use schemars::JsonSchema;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
-#[derive(Clone, Debug, Deserialize)]
+/// A sweep file: one base scene, a grid of values for some of its keys, and seeds.
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
-struct SweepFile {
+pub(crate) struct SweepFile {
+    /// The base scene, relative to the sweep file.
     scene: PathBuf,
+    /// Seeds every grid point runs with. Default: the base scene's seed.
     #[serde(default)]
+    #[schemars(extend("x-unit" = "1"))]
     seeds: Vec<u64>,
+    /// The keys to vary; the grid is every combination of their values.
     #[serde(default)]
     vary: Vec<Vary>,
 }
 
-#[derive(Clone, Debug, Deserialize)]
+/// One varied key.
+#[derive(Clone, Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct Vary {
+    /// A dotted scene key (`plant.ball.rolling_resistance`), or one component of an array
+    /// (`plant.plate.level_error_rad[1]`).
     key: String,
+    /// The values the key takes, each checked as the scene line would be; at least one.
+    #[schemars(with = "Vec<serde_json::Value>", length(min = 1))]
     values: Vec<toml::Value>,
 }
 

@@ -6,6 +6,7 @@
 //! decoder, for tests and checks.
 
 mod atomic;
+mod blueprint;
 pub mod csv;
 mod error;
 pub mod geometry;

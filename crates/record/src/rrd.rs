@@ -23,7 +23,6 @@
 use std::path::Path;
 
 use ballplate_lab::trace::TraceRow;
-use rerun::blueprint::{Blueprint, Horizontal, Spatial3DView, TimeSeriesView, Vertical};
 use rerun::components::{FillMode, InterpolationMode, MarkerShape, Text};
 use rerun::{
     AnyValues, Boxes3D, Color, Ellipsoids3D, LineStrips3D, Points3D, RecordingStream,
@@ -65,41 +64,16 @@ fn encode(meta: &RunMeta, rows: &[TraceRow]) -> Result<Vec<u8>, String> {
         // The caller asked for a file: the RERUN=off environment switch must not drop it.
         .enabled(true)
         .recording_name(format!("{} ({})", meta.scene_name, meta.controller))
-        .with_blueprint(blueprint())
         .memory()
         .map_err(|e| format!("cannot start the recording: {e}"))?;
+    crate::blueprint::send(&rec, meta, rows)
+        .map_err(|e| format!("cannot lay out the viewer: {e}"))?;
     log_run(&rec, meta, rows).map_err(|e| format!("cannot log the run: {e}"))?;
     rec.flush_blocking()
         .map_err(|e| format!("cannot flush the recording: {e}"))?;
     storage
         .drain_as_bytes()
         .map_err(|e| format!("cannot encode the recording: {e}"))
-}
-
-/// The viewer layout: the 3D plate on the left; on the right the paper's figures, positions on
-/// top, servo angles below, then the panel's and the contact's health.
-pub fn blueprint() -> Blueprint {
-    let series = |name: &str, origin: &str| TimeSeriesView::new(name).with_origin(origin);
-    let positions = Horizontal::new([
-        series("x position, mm", "plots/x").into(),
-        series("y position, mm", "plots/y").into(),
-    ]);
-    let controls = Horizontal::new([
-        series("u1 = ϕ (servo x), deg", "plots/u1").into(),
-        series("u2 = θ (servo y), deg", "plots/u2").into(),
-    ]);
-    let health = Horizontal::new([
-        series("normal force, N", "plots/normal_force").into(),
-        TimeSeriesView::new("panel dropouts, rejected samples, stall")
-            .with_origin("plots")
-            .with_contents(["/plots/dropouts", "/plots/rejected", "/plots/stalled"])
-            .into(),
-    ]);
-    let figures = Vertical::new([positions.into(), controls.into(), health.into()])
-        .with_row_shares([2.0, 2.0, 1.0]);
-    let plate = Spatial3DView::new("plate").with_origin("world");
-    Blueprint::new(Horizontal::new([plate.into(), figures.into()]).with_column_shares([1.0, 2.0]))
-        .with_auto_views(false)
 }
 
 fn log_run(rec: &RecordingStream, meta: &RunMeta, rows: &[TraceRow]) -> RecordingStreamResult<()> {

@@ -4,11 +4,12 @@
 //! "chosen" with the reason; the lead calibrates them against the lab later.
 
 pub use crate::per_axis::PerAxis;
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
 /// All parameters of the plant.
-#[derive(Clone, Debug, Default, PartialEq, Deserialize, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct PlantParams {
     /// The ball and its contact with the panel.
@@ -28,21 +29,25 @@ pub struct PlantParams {
 }
 
 /// The ball, and the ball–panel contact pair (friction, restitution, rolling resistance).
-#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct BallParams {
     /// Mass [kg]. Default 0.1: the paper (§4.1) needs at least 70 g for the panel and speaks of
     /// balls of 100 g or more.
+    #[schemars(extend("x-unit" = "kg", "exclusiveMinimum" = 0))]
     pub mass_kg: f64,
     /// Density [kg/m³]; with the mass it gives the radius. Default 7850: carbon steel
     /// (physics handbook), a steel ball as used on such rigs; 100 g → r ≈ 14.5 mm.
+    #[schemars(extend("x-unit" = "kg/m³", "exclusiveMinimum" = 0))]
     pub density_kg_m3: f64,
     /// Coulomb friction coefficient of the ball on the panel's PET top film. Default 0.3:
     /// polymer handbooks list PET on steel at about 0.2–0.4 (chosen mid-range). Rolling
     /// without slip on a tilt Φ needs μ ≥ (2/7) tan Φ, i.e. ≥ 0.05 at 10°.
+    #[schemars(extend("x-unit" = "1", "minimum" = 0))]
     pub friction: f64,
     /// Coefficient of restitution of the ball on the panel. Default 0.5: chosen; steel on glass
     /// is ≈ 0.9, the PET film over the panel's air gap and spacer dots absorbs much more.
+    #[schemars(extend("x-unit" = "1", "minimum" = 0, "maximum" = 1))]
     pub restitution: f64,
     /// Coefficient of rolling resistance μ_r (dimensionless; resisting torque ≤ μ_r N r).
     /// Default 0.001: the handbook value for a hardened steel ball on a hard surface (order
@@ -52,6 +57,7 @@ pub struct BallParams {
     /// μ_r / ((d/L) K) ≈ 2.8 mm for K_2). A resting ball stays on any tilt with tan Φ < μ_r
     /// (0.057°, ≈ 0.4° of servo arm on the x axis). 0.005 and above make every controller
     /// without integral action stall far outside any band the paper's Table 4 could use.
+    #[schemars(extend("x-unit" = "1", "minimum" = 0))]
     pub rolling_resistance: f64,
     /// Breakaway resistance μ_s ≥ μ_r of a ball at rest (dimensionless; holding torque
     /// ≤ μ_s N r): a resting ball sinks a little into the PET film and must climb out of its
@@ -59,6 +65,7 @@ pub struct BallParams {
     /// separate breakaway, since no measurement of the panel's film is at hand. Set it to study
     /// stick-slip: a ball held until the drive exceeds μ_s, then rolling against μ_r only.
     #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(extend("x-unit" = "1", "minimum" = 0))]
     pub static_rolling_resistance: Option<f64>,
     /// Viscous rolling resistance c [1/s]: a torque opposing the ball's rolling relative to
     /// the plate, proportional to the rolling speed, sized so that on a level plate (μ_r = 0)
@@ -68,6 +75,7 @@ pub struct BallParams {
     /// speed), which the Coulomb μ_r alone leaves out. Acts only while the ball touches the
     /// plate. Default 0: no measurement of the film is at hand; `ballplate calibrate` fits it
     /// (`scenes/calibration/`).
+    #[schemars(extend("x-unit" = "1/s", "minimum" = 0, "maximum" = 100))]
     pub viscous_rolling_s: f64,
 }
 
@@ -99,19 +107,23 @@ impl BallParams {
 }
 
 /// The plate: the 15" 4-wire resistive panel, mounted on a cross joint at its centre.
-#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct PlateParams {
     /// Extent along the plate's x axis [m]. Default 0.322 (§4.1: panel width 322 mm).
+    #[schemars(extend("x-unit" = "m", "exclusiveMinimum" = 0))]
     pub width_m: f64,
     /// Extent along the plate's y axis [m]. Default 0.247 (§4.1: panel height 247 mm).
+    #[schemars(extend("x-unit" = "m", "exclusiveMinimum" = 0))]
     pub height_m: f64,
     /// Thickness of the collision box [m]. Default 0.004: chosen, a 3 mm glass substrate plus
     /// film; only its top face matters (it sits at the cross-joint centre).
+    #[schemars(extend("x-unit" = "m", "exclusiveMinimum" = 0))]
     pub thickness_m: f64,
     /// Tilt [Φ₀, Θ₀] of the rig itself [rad]: the plate's slope when the servos sit at their
     /// neutral pulses (a table that is not level, servo horns trimmed to 1 µs, a cross joint
     /// with play). Modelled as gravity turned by the same cross-joint rotation.
+    #[schemars(extend("x-unit" = "rad"), inner(range(min = -0.1, max = 0.1)))]
     pub level_error_rad: [f64; 2],
 }
 
@@ -127,14 +139,17 @@ impl Default for PlateParams {
 }
 
 /// The linkage of eq. 11-12: servo arm d, rods attached at L_x, L_y from the cross joint.
-#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct LinkageParams {
     /// Servo arm length d [m]. Default 0.024 (§2, below eq. 12).
+    #[schemars(extend("x-unit" = "m", "exclusiveMinimum" = 0))]
     pub arm_m: f64,
     /// Rod attachment distance from the cross joint on the x axis L_x [m]. Default 0.165 (§2).
+    #[schemars(extend("x-unit" = "m", "exclusiveMinimum" = 0))]
     pub rod_x_m: f64,
     /// Rod attachment distance from the cross joint on the y axis L_y [m]. Default 0.135 (§2).
+    #[schemars(extend("x-unit" = "m", "exclusiveMinimum" = 0))]
     pub rod_y_m: f64,
 }
 
@@ -152,31 +167,38 @@ impl Default for LinkageParams {
 /// mechanics (`max_speed_rad_s`, `deadband_us`, `lag_s`, `backlash_deg`) take one number for
 /// both servos or an array [x, y]: the two servos drive rods of different lengths and carry
 /// different loads.
-#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct ServoParams {
     /// Pulse width that puts the arm at ϕ = 0 (level plate) [µs]. Default [1150, 1100]: the
     /// firmware's offsets (Listing 1), so u = 0 is a level plate.
+    #[schemars(extend("x-unit" = "µs"))]
     pub neutral_us: [f64; 2],
     /// Pulse width per degree of arm rotation [µs/°]. Default 10: the firmware's scaling
     /// (Listing 1: u·10·180/π).
+    #[schemars(extend("x-unit" = "µs/°", "exclusiveMinimum" = 0))]
     pub us_per_degree: f64,
     /// Mechanical travel limits of the arm about its neutral [rad]. Default ±30°: the servo's
     /// 60° rotational range (§4.1), centred on the level-plate position.
+    #[schemars(extend("x-unit" = "rad", "minimum" = -1.5707963267948966, "maximum" = 1.5707963267948966))]
     pub travel_min_rad: f64,
     /// Upper travel limit [rad]. Default +30° (see `travel_min_rad`).
+    #[schemars(extend("x-unit" = "rad", "minimum" = -1.5707963267948966, "maximum" = 1.5707963267948966))]
     pub travel_max_rad: f64,
     /// Maximum arm speed [rad/s]. Default 60°/0.2 s = 5.236 rad/s (§4.1 and the HS-5485HB
     /// data sheet at 4.8 V, no load).
+    #[schemars(extend("x-unit" = "rad/s", "exclusiveMinimum" = 0))]
     pub max_speed_rad_s: PerAxis,
     /// Dead band width [µs]: the servo does not move while the commanded pulse is within ±half
     /// of it from the arm's position, and stops as soon as it gets inside. Default 5 µs:
     /// Hitec's data sheets list the dead band width this way (HS-311 sheet: 5 µs); the
     /// HS-5485HB value was not found, so the family value is used.
+    #[schemars(extend("x-unit" = "µs", "minimum" = 0))]
     pub deadband_us: PerAxis,
     /// First-order time constant of the arm's approach [s]; 0 = pure rate limit. Default 0:
     /// a digital servo's position loop runs at the rate limit until it is within a fraction of
     /// a degree of the target, far below what the 50 ms control period can see.
+    #[schemars(extend("x-unit" = "s", "minimum" = 0, "maximum" = 1))]
     pub lag_s: PerAxis,
     /// Gear backlash [°]: total play between the servo's gear train and its output arm. The
     /// arm does not move until the gears have crossed the play, then follows them half the
@@ -184,6 +206,7 @@ pub struct ServoParams {
     /// the whole play before the arm turns back. Default 0: the data sheet prints none;
     /// nylon/Karbonite-geared hobby servos show a fraction of a degree to about 1° of play at
     /// the horn (`ballplate calibrate` fits it).
+    #[schemars(extend("x-unit" = "°", "minimum" = 0, "maximum" = 10))]
     pub backlash_deg: PerAxis,
 }
 
@@ -203,19 +226,24 @@ impl Default for ServoParams {
 }
 
 /// The timer PWM (TIM2 on the STM32F401).
-#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct PwmParams {
     /// Frame period [s]. Default 0.02 (§4.1: 20 ms pulse cycle, 50 Hz).
+    #[schemars(extend("x-unit" = "s", "exclusiveMinimum" = 0))]
     pub frame_period_s: f64,
     /// Time of the first frame boundary after t = 0 minus one frame, i.e. frames start at
     /// phase + k·period [s]. Default 0: chosen; TIM2 and TIM3 are free-running.
+    #[schemars(extend("x-unit" = "s", "minimum" = 0))]
     pub frame_phase_s: f64,
     /// Length of one compare tick [µs]. Default 1 (Listing 1: CCR counts microseconds).
+    #[schemars(extend("x-unit" = "µs", "exclusiveMinimum" = 0))]
     pub tick_us: f64,
     /// Shortest pulse the servo accepts [µs]. Default 900 (§4.1: 900–2100 µs).
+    #[schemars(extend("x-unit" = "µs", "exclusiveMinimum" = 0))]
     pub min_pulse_us: f64,
     /// Longest pulse the servo accepts [µs]. Default 2100 (§4.1).
+    #[schemars(extend("x-unit" = "µs", "exclusiveMinimum" = 0))]
     pub max_pulse_us: f64,
 }
 
@@ -232,41 +260,52 @@ impl Default for PwmParams {
 }
 
 /// The 4-wire resistive panel and the 12-bit ADC that reads it (see [`crate::panel`]).
-#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct PanelParams {
     /// ADC resolution [bits]. Default 12 (§4.1: the STM32F401's 12-bit ADC).
+    #[schemars(extend("x-unit" = "bit", "minimum" = 1, "maximum" = 16))]
     pub adc_bits: u32,
     /// Gaussian read noise, σ [counts]. Default 2: chosen, a few LSB for a high-impedance
     /// divider read by an unbuffered SAR ADC (≈ 0.16 mm on x).
+    #[schemars(extend("x-unit" = "ADC count", "minimum" = 0))]
     pub noise_counts: f64,
     /// Contact force below which the films do not touch: no reading [N]. Default 0.45: chosen
     /// so that a 70 g ball (0.69 N, the paper's minimum, §4.1) is above it at rest.
+    #[schemars(extend("x-unit" = "N", "minimum" = 0))]
     pub touch_threshold_n: f64,
     /// Width of the marginal band above the threshold [N], where readings are often displaced
     /// or lost. Default 0.35: chosen, so the band ends at 0.80 N, below a 100 g ball at rest
     /// (0.98 N) — the paper: errors "very rare" at rest with 100 g.
+    #[schemars(extend("x-unit" = "N", "minimum" = 0))]
     pub marginal_band_n: f64,
     /// Probability of a displaced reading at the threshold, falling linearly to 0 at the top of
     /// the band. Default 0.3: chosen.
+    #[schemars(extend("x-unit" = "1", "minimum" = 0, "maximum" = 1))]
     pub marginal_displaced_prob: f64,
     /// Probability of a lost reading (no touch) at the threshold, falling linearly to 0 at the
     /// top of the band. Default 0.3: chosen.
+    #[schemars(extend("x-unit" = "1", "minimum" = 0, "maximum" = 1))]
     pub marginal_dropout_prob: f64,
     /// Per-sample probability of a lost reading with the ball at rest. Default 2e-4: chosen,
     /// "very rarely" (§4.1).
+    #[schemars(extend("x-unit" = "1", "minimum" = 0, "maximum" = 1))]
     pub rest_dropout_prob: f64,
     /// Per-sample probability of a displaced reading with the ball at rest. Default 2e-4:
     /// chosen, "very rarely" (§4.1).
+    #[schemars(extend("x-unit" = "1", "minimum" = 0, "maximum" = 1))]
     pub rest_displaced_prob: f64,
     /// Growth of the lost-reading probability with rolling speed [per m/s]. Default 0.2:
     /// chosen, "quite often" while rolling (§4.1): 2 % of samples at 0.1 m/s.
+    #[schemars(extend("x-unit" = "s/m", "minimum" = 0))]
     pub dropout_per_speed: f64,
     /// Growth of the displaced-reading probability with rolling speed [per m/s]. Default 0.1:
     /// chosen, 1 % of samples at 0.1 m/s.
+    #[schemars(extend("x-unit" = "s/m", "minimum" = 0))]
     pub displaced_per_speed: f64,
     /// Fraction of lost readings reported as NaN (the rest as 0.0). Default 0.5: the paper
     /// reports both (§4.1) without a ratio.
+    #[schemars(extend("x-unit" = "1", "minimum" = 0, "maximum" = 1))]
     pub nan_fraction: f64,
 }
 
@@ -289,26 +328,32 @@ impl Default for PanelParams {
 }
 
 /// Rapier and integration settings.
-#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct PhysicsParams {
     /// Physics step [s]. Default 0.001: 50 steps per 50 ms control period, one panel sample
     /// per step (n = 50, §4.1).
+    #[schemars(extend("x-unit" = "s", "exclusiveMinimum" = 0, "maximum" = 0.01))]
     pub dt_s: f64,
     /// Gravity [m/s²]. Default 9.80665 (standard gravity; reproduces C_x, C_y of eq. 13-14).
+    #[schemars(extend("x-unit" = "m/s²", "exclusiveMinimum" = 0))]
     pub gravity_m_s2: f64,
     /// Rapier's `length_unit` [m]: the size its tolerances are scaled to. Default 0.03,
     /// about the ball's diameter; Rapier's 1 m default would allow 5 mm of penetration slop
     /// and 2 cm of speculative margin around a 14.5 mm ball.
+    #[schemars(extend("x-unit" = "m", "minimum" = 0.001, "maximum" = 1))]
     pub length_unit_m: f64,
     /// Natural frequency of Rapier's soft contact [Hz]. Default 300: chosen; Rapier's 30 Hz
     /// lets a resting 100 g ball sink ≈ g/ω² = 0.28 mm into the plate, which shortens the
     /// rolling radius by 2 % and slows rolling by 1 %; at 300 Hz the sink is ≈ 3 µm. (The real
     /// steel-on-film contact is stiffer still.)
+    #[schemars(extend("x-unit" = "Hz", "exclusiveMinimum" = 0))]
     pub contact_frequency_hz: f64,
     /// Damping ratio of Rapier's soft contact. Default 10 (Rapier's default).
+    #[schemars(extend("x-unit" = "1", "exclusiveMinimum" = 0))]
     pub contact_damping_ratio: f64,
     /// Rapier solver iterations. Default 4 (Rapier's default; one contact converges at once).
+    #[schemars(extend("x-unit" = "1", "minimum" = 1, "maximum" = 64))]
     pub solver_iterations: u32,
     /// Rapier contact recycling. Default false: with it on, a ball resting on the plate keeps
     /// its old contact normal while the plate tilts and never rolls away (DESIGN.md).
@@ -318,6 +363,7 @@ pub struct PhysicsParams {
     pub ccd: bool,
     /// Ball speed above which the run counts as diverged [m/s]. Default 10: chosen, ten times
     /// anything the rig can produce (a 5 cm drop lands at 1 m/s).
+    #[schemars(extend("x-unit" = "m/s", "exclusiveMinimum" = 0))]
     pub diverged_speed_m_s: f64,
 }
 

@@ -2,8 +2,10 @@
 //! (`lag_s = 0.02`) or one per axis (`lag_s = [0.02, 0.04]`, order [x, y]). It is written back
 //! the same way: one number when both axes agree, so existing scenes read as before.
 
+use schemars::{JsonSchema, Schema, SchemaGenerator, json_schema};
 use serde::de::{self, SeqAccess, Visitor};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
+use std::borrow::Cow;
 use std::fmt;
 
 /// Values [x, y] of one setting.
@@ -19,6 +21,28 @@ impl PerAxis {
     /// The value of `axis` (0 = x, 1 = y).
     pub fn of(&self, axis: usize) -> f64 {
         self.0[axis]
+    }
+}
+
+/// One number or two: the field's bounds (`minimum`, `maximum`, …, written beside this) hold
+/// for each axis; the schema copies them into both forms (see `ballplate_lab::schema`).
+impl JsonSchema for PerAxis {
+    fn inline_schema() -> bool {
+        true
+    }
+
+    fn schema_name() -> Cow<'static, str> {
+        "PerAxis".into()
+    }
+
+    fn json_schema(_: &mut SchemaGenerator) -> Schema {
+        json_schema!({
+            "x-per-axis": true,
+            "anyOf": [
+                { "type": "number" },
+                { "type": "array", "items": { "type": "number" }, "minItems": 2, "maxItems": 2 }
+            ]
+        })
     }
 }
 

@@ -30,28 +30,40 @@ use super::metric::Metric;
 use super::trajectory::{self, Recorded};
 use crate::overrides::{self, Override};
 use crate::scene::{Scene, SceneError};
+use schemars::JsonSchema;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
-#[derive(Debug, Deserialize)]
+/// A calibration file: plant keys to fit within physical bounds, and what the rig showed.
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
-struct RawFile {
+pub(crate) struct RawFile {
+    /// What the calibration fits, copied to the report.
     #[serde(default)]
     description: String,
+    /// Settings of the particle swarm.
     #[serde(default)]
     optimiser: RawOptimiser,
+    /// The plant keys to fit, each within bounds a data sheet or a measurement gives.
     #[serde(default)]
     fit: Vec<RawFit>,
+    /// Metrics observed on the rig (or in the paper's tables).
     #[serde(default)]
     target: Vec<RawTarget>,
+    /// Recorded runs of the rig, compared sample by sample.
     #[serde(default)]
     trajectory: Vec<RawTrajectory>,
 }
 
-#[derive(Debug, Deserialize)]
+/// Settings of the particle swarm.
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 struct RawOptimiser {
+    /// Swarm size. Default 24.
+    #[schemars(extend("x-unit" = "1", "minimum" = 2, "maximum" = 1000))]
     particles: usize,
+    /// Swarm iterations after the initial one. Default 30.
+    #[schemars(extend("x-unit" = "1", "maximum" = 10000))]
     iterations: u64,
 }
 
@@ -64,33 +76,57 @@ impl Default for RawOptimiser {
     }
 }
 
-#[derive(Debug, Deserialize)]
+/// One fitted key and its bounds.
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct RawFit {
+    /// A `plant.*` scene key; `name[i]` fits one component.
     key: String,
+    /// Lower bound, in the key's own unit (see `ballplate scene --defaults`).
+    #[schemars(extend("x-unit" = "the key's"))]
     min: f64,
+    /// Upper bound, above `min`, in the key's own unit.
+    #[schemars(extend("x-unit" = "the key's"))]
     max: f64,
+    /// Where the bounds come from, copied to the report.
     #[serde(default)]
     source: String,
 }
 
-#[derive(Debug, Deserialize)]
+/// One observed metric.
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct RawTarget {
+    /// The scene that produced it, relative to this file.
     scene: PathBuf,
+    /// The metric (`ise.x`, `settling_avg.y`, `settles.x`, … see `scenes/calibration/README.md`).
     metric: String,
+    /// The observed value: a number, or true/false for flags.
+    #[schemars(
+        with = "serde_json::Value",
+        extend("type" = ["number", "boolean"], "x-unit" = "the metric's")
+    )]
     value: toml::Value,
+    /// Weight in the objective; 0 = held out (reported, not fitted). Default 1.
     #[serde(default = "one")]
+    #[schemars(extend("x-unit" = "1", "minimum" = 0))]
     weight: f64,
 }
 
-#[derive(Debug, Deserialize)]
+/// One recorded run.
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 struct RawTrajectory {
+    /// The scene of the run, relative to this file.
     scene: PathBuf,
+    /// The recorded run, in ballplate's run CSV schema, relative to this file.
     csv: PathBuf,
+    /// Weight in the objective. Default 1.
     #[serde(default = "one")]
+    #[schemars(extend("x-unit" = "1", "minimum" = 0))]
     weight: f64,
+    /// Panel-noise seed of the simulated run. Default: the scene's.
+    #[schemars(extend("x-unit" = "1"))]
     seed: Option<u64>,
 }
 
