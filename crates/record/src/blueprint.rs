@@ -177,13 +177,14 @@ fn position(name: &str, axis: usize, extent: &Extent) -> Node {
     node
 }
 
-/// The 3D plate, seen from above and in front: the eye 0.55 plate-widths in front of the
-/// panel centre and 1.3 plate-widths above it, looking at the centre.
+/// The 3D plate, seen from above and in front: the eye one plate-width in front of the panel
+/// centre and 2.4 above it (22° from the vertical), far enough that the whole panel fits the
+/// tall, narrow view beside the plots.
 fn plate_view(meta: &RunMeta) -> Node {
     let g = &meta.geometry;
     let c = g.pivot_world_m;
     let w = g.plate_size_m[0].max(g.plate_size_m[1]);
-    let eye = [c[0], c[1] - 0.55 * w, c[2] + 1.3 * w].map(|v| v as f32);
+    let eye = [c[0], c[1] - w, c[2] + 2.4 * w].map(|v| v as f32);
     let target = c.map(|v| v as f32);
     Node::View {
         class: "3D",
@@ -235,7 +236,7 @@ fn layout(meta: &RunMeta, rows: &[TraceRow]) -> Node {
         &[1.0, 1.0],
     );
     let figures = Node::column(vec![positions, controls, health], &[2.0, 2.0, 1.0]);
-    Node::row(vec![plate_view(meta), figures], &[1.0, 2.0])
+    Node::row(vec![plate_view(meta), figures], &[1.2, 2.0])
 }
 
 /// Gives blueprint ids in order, as UUIDs (the viewer parses them as such).
@@ -377,4 +378,48 @@ fn log_blueprint(
         &TimePanelBlueprint::new().with_state(PanelState::Collapsed),
     )?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(t: f64, setpoint: f64, true_pos: f64, panel: f64) -> TraceRow {
+        TraceRow {
+            t,
+            setpoint: [setpoint, 0.0],
+            true_pos: [true_pos, 0.0],
+            filtered_pos: [true_pos, 0.0],
+            panel_pos: [panel, panel],
+            kalman: [true_pos, 0.0, 0.0, 0.0],
+            ..TraceRow::default()
+        }
+    }
+
+    #[test]
+    fn position_ranges_follow_the_run_not_the_false_readings() {
+        // A 25 mm step with a false reading at -150 mm.
+        let rows = [
+            row(0.0, 0.025, 0.0, 0.0),
+            row(1.0, 0.025, 0.027, -0.15),
+            row(2.0, 0.025, 0.025, f64::NAN),
+        ];
+        let e = Extent::of(&rows);
+        let [lo, hi] = e.position_mm[0];
+        assert!(lo < 0.0 && lo > -10.0, "{lo}");
+        assert!(hi > 27.0 && hi < 35.0, "{hi}");
+        // An axis that never moves still gets a readable range.
+        let [lo, hi] = e.position_mm[1];
+        assert!(hi - lo >= 4.0, "{lo} {hi}");
+        assert_eq!(e.duration_s, 2.0);
+    }
+
+    #[test]
+    fn ids_are_uuids_in_order() {
+        let mut ids = Ids(0);
+        let a = hyphenated(&ids.next());
+        let b = hyphenated(&ids.next());
+        assert_eq!(a, "ba11b1a7-0000-4000-8000-000000000001");
+        assert!(b.ends_with("02") && a.len() == 36);
+    }
 }

@@ -46,6 +46,8 @@ pub struct RrdSummary {
     pub has_blueprint: bool,
     /// True when the file also tells the viewer to activate that blueprint.
     pub blueprint_activated: bool,
+    /// Entity paths of the blueprint store (`viewport`, `view/<id>/EyeControls3D`, …).
+    pub blueprint_paths: BTreeSet<String>,
 }
 
 impl RrdSummary {
@@ -96,12 +98,16 @@ pub fn read_rrd_summary(path: &Path) -> Result<RrdSummary, RecordError> {
             }
             LogMsg::BlueprintActivationCommand(_) => summary.blueprint_activated = true,
             LogMsg::ArrowMsg(store_id, arrow_msg) => {
-                if store_id.is_blueprint() {
-                    summary.has_blueprint = true;
-                    continue;
-                }
                 let chunk = Chunk::from_arrow_msg(&arrow_msg)
                     .map_err(|e| err(format!("undecodable chunk ({e})")))?;
+                if store_id.is_blueprint() {
+                    summary.has_blueprint = true;
+                    let path = chunk.entity_path().to_string();
+                    summary
+                        .blueprint_paths
+                        .insert(path.trim_start_matches('/').to_owned());
+                    continue;
+                }
                 add_chunk(&mut acc, &chunk);
             }
         }

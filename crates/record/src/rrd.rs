@@ -3,8 +3,9 @@
 //! Layout of the entity tree:
 //!
 //! - `world/…` the 3D scene in metres, z up: `plate` (box, real tilt), `servo_arm_x`,
-//!   `servo_arm_y` (arm and push rod as a polyline), `ball` (sphere, true pose), `setpoint`
-//!   and `measured` (markers on the plate's surface).
+//!   `servo_arm_y` (arm and push rod as a polyline), `ball` (sphere, true pose), `ball_path`
+//!   (the ball's whole path, drawn at every time), `setpoint` and `measured` (markers on the
+//!   plate's surface).
 //! - `plots/…` the paper's figures: `x/{setpoint,true,panel,filtered,kalman}` and the same for
 //!   `y`, in mm; `u1/{commanded,actual}`, `u2/…` in degrees; `normal_force` (N), `dropouts`,
 //!   `rejected`, `stalled`.
@@ -256,6 +257,19 @@ fn log_world(
                 .map(|row| rerun::Quaternion::from_xyzw(unit_quat(row.ball_rotation))),
         )
         .columns_of_unit_batches()?,
+    )?;
+
+    // Where the ball went, visible from the first frame on.
+    let path: Vec<[f32; 3]> = rows
+        .iter()
+        .map(|row| to_f32(row.ball_world))
+        .filter(|p| p.iter().all(|c| c.is_finite()))
+        .collect();
+    rec.log_static(
+        "world/ball_path",
+        &LineStrips3D::new([path])
+            .with_colors([Color::from_unmultiplied_rgba(30, 100, 220, 160)])
+            .with_radii([0.0008_f32]),
     )?;
 
     for (axis, path) in [(0, "world/servo_arm_x"), (1, "world/servo_arm_y")] {

@@ -92,6 +92,20 @@ fn rrd_reads_back_with_every_series_at_20_hz() {
     assert_eq!(summary.application_id.as_deref(), Some("ballplate"));
     assert!(summary.has_blueprint, "no blueprint store in the file");
     assert!(summary.blueprint_activated);
+    // The layout sets what a first look needs: the 3D eye, the position plots' range, legends,
+    // and the raw panel readings hidden in the position plots.
+    let bp = &summary.blueprint_paths;
+    let count = |suffix: &str| bp.iter().filter(|p| p.ends_with(suffix)).count();
+    assert_eq!(count("/EyeControls3D"), 1, "{bp:?}");
+    assert_eq!(count("/ScalarAxis"), 2, "{bp:?}");
+    assert_eq!(count("/PlotLegend"), 6, "{bp:?}");
+    assert_eq!(count("/plots/x/panel/visualizers"), 1, "{bp:?}");
+    assert_eq!(count("/plots/y/panel/visualizers"), 1, "{bp:?}");
+    assert!(bp.contains("viewport"));
+    // Fixed ids: the same run gives the same layout.
+    let again = dir.join("again.rrd");
+    write_rrd(&again, &meta(), &rows()).unwrap();
+    assert_eq!(&read_rrd_summary(&again).unwrap().blueprint_paths, bp);
 
     let temporal = [
         "world/plate",
