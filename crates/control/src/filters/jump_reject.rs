@@ -15,7 +15,9 @@ pub enum Verdict {
 pub struct JumpReject {
     threshold: f32,
     reacquire_after: u16,
-    held: Option<f32>,
+    /// The last accepted value, meaningful once `seen`.
+    last: f32,
+    seen: bool,
     consecutive: u16,
 }
 
@@ -24,38 +26,72 @@ impl JumpReject {
         Self {
             threshold,
             reacquire_after,
-            held: None,
+            last: 0.0,
+            seen: false,
             consecutive: 0,
         }
     }
 
     /// The last accepted value, if any reading was ever accepted.
-    #[inline]
+    #[inline(always)]
     pub fn held(&self) -> Option<f32> {
-        self.held
+        self.seen.then_some(self.last)
     }
 
     /// Offers one reading (already known to be a touch).
+    #[inline(always)]
     pub fn offer(&mut self, value: f32) -> Verdict {
-        let jump = match self.held {
-            // Incomparable (a NaN threshold) counts as a jump: a broken config cannot let
-            // spikes in.
-            Some(last) => !matches!(
-                (value - last).abs().partial_cmp(&self.threshold),
-                Some(core::cmp::Ordering::Less | core::cmp::Ordering::Equal)
-            ),
-            None => false,
-        };
-        if jump {
-            self.consecutive = self.consecutive.saturating_add(1);
-            if self.reacquire_after == 0 || self.consecutive < self.reacquire_after {
-                return Verdict::Rejected;
-            }
+        if self.seen {
+            self.offer_after_first(value)
+        } else {
+            self.seen = true;
+            self.accept(value)
         }
+    }
+
+    /// [`Self::offer`] once some reading was accepted (`held()` is `Some`), which is every
+    /// sample after the first period that saw the ball; the filter's loop hoists the test.
+    #[inline(always)]
+    pub fn offer_after_first(&mut self, value: f32) -> Verdict {
+        // A NaN threshold fails the test for every reading: a broken config cannot let spikes
+        // in.
+        if (value - self.last).abs() <= self.threshold {
+            return self.accept(value);
+        }
+        let (consecutive, reacquire) = count_jump(self.consecutive, self.reacquire_after);
+        self.consecutive = consecutive;
+        if reacquire {
+            self.accept(value)
+        } else {
+            Verdict::Rejected
+        }
+    }
+
+    /// The value held from now on.
+    #[inline(always)]
+    pub fn last(&self) -> f32 {
+        self.last
+    }
+
+    #[inline(always)]
+    fn accept(&mut self, value: f32) -> Verdict {
         self.consecutive = 0;
-        self.held = Some(value);
+        self.last = value;
         Verdict::Accepted
     }
+}
+
+/// One more reading too far from the last accepted one: the new count of them in a row, and
+/// whether that many means the ball really is there. Rare (false readings), so out of the
+/// sample loop, and on plain values so that the filter's state can stay in registers.
+#[cold]
+#[inline(never)]
+fn count_jump(consecutive: u16, reacquire_after: u16) -> (u16, bool) {
+    let consecutive = consecutive.saturating_add(1);
+    (
+        consecutive,
+        reacquire_after != 0 && consecutive >= reacquire_after,
+    )
 }
 
 #[cfg(test)]

@@ -2,6 +2,11 @@
 //! no-touch hold → jump rejection → mean (eq. 37) or median of the n samples.
 //! Each axis is filtered on its own: the panel reads x and y in separate pin
 //! configurations (Table 1), so one can fail while the other does not.
+//!
+//! The chain runs in one pass over the samples, with everything that does not change within a
+//! period (calibration, the touch window, the jump threshold) read once before the loop, and
+//! the average accumulated as the samples arrive. On the Cortex-M4F the sample loop is the
+//! bulk of a tick (50 sample pairs against one Kalman step and one control law).
 
 pub mod jump_reject;
 pub mod mean;
@@ -10,7 +15,9 @@ pub mod no_touch_hold;
 
 use crate::config::{Averaging, FilterConfig, PanelCalibration};
 use jump_reject::{JumpReject, Verdict};
-use no_touch_hold::is_touch;
+use mean::Mean;
+use median::Median;
+use no_touch_hold::TouchWindow;
 
 /// Most samples one period may average; the paper uses 50 (and notes > 100 fit in 50 ms).
 /// Samples beyond this are ignored, which keeps the median's buffer on the stack.
@@ -27,6 +34,14 @@ pub struct FilteredPosition {
     pub no_touch: u16,
     /// Samples of this period dropped as jumps on either axis.
     pub rejected: u16,
+}
+
+/// The closing average of the chain, fed one held value per sample.
+pub trait Averager {
+    fn new() -> Self;
+    fn push(&mut self, value: f32);
+    /// The average of what was pushed, `None` if nothing was.
+    fn finish(&mut self) -> Option<f32>;
 }
 
 /// State of the sample filters across periods.
@@ -49,41 +64,238 @@ impl PanelFilter {
 
     /// Filters one period of raw readings in ADC counts.
     pub fn filter_period(&mut self, raw: &[[f32; 2]]) -> FilteredPosition {
+        match self.config.averaging {
+            Averaging::Mean => self.one_pass::<Mean>(raw),
+            Averaging::Median => self.one_pass::<Median>(raw),
+        }
+    }
+
+    fn one_pass<A: Averager>(&mut self, raw: &[[f32; 2]]) -> FilteredPosition {
         let raw = &raw[..raw.len().min(SAMPLES_MAX)];
-        let mut out = FilteredPosition::default();
-        let mut values = [[0.0f32; SAMPLES_MAX]; 2];
-        let mut counts = [0usize; 2];
-        for sample in raw {
+        let period = Period {
+            touch: TouchWindow::new(self.calibration.full_scale_counts),
+            centre: self.calibration.count_at_centre,
+            scale: self.calibration.metres_per_count,
+        };
+        // Local copies, so the filter state lives in registers through the loop.
+        let [mut x, mut y] = self.axes;
+        let mut average = [A::new(), A::new()];
+        let (mut no_touch, mut rejected) = (0u16, 0u16);
+        // Until both axes have held a value, each sample asks whether there is one to average.
+        let mut rest = raw;
+        while let [sample, tail @ ..] = rest {
+            if x.held().is_some() && y.held().is_some() {
+                break;
+            }
             let mut touched = true;
             let mut jumped = false;
+            for (axis, filter) in [&mut x, &mut y].into_iter().enumerate() {
+                match period.metres(axis, sample[axis]) {
+                    Some(m) => jumped |= filter.offer(m) == Verdict::Rejected,
+                    None => touched = false,
+                }
+                // A bad sample counts as the last meaningful value (§4.1).
+                if let Some(held) = filter.held() {
+                    average[axis].push(held);
+                }
+            }
+            no_touch += u16::from(!touched);
+            rejected += u16::from(jumped);
+            rest = tail;
+        }
+        // The rest of the period (all of it after the first one): the same chain, with the
+        // `held` tests known true.
+        let (n, r) = steady(&period, rest, [&mut x, &mut y], &mut average);
+        no_touch += n;
+        rejected += r;
+        self.axes = [x, y];
+        let mut out = FilteredPosition {
+            no_touch,
+            rejected,
+            ..FilteredPosition::default()
+        };
+        for (axis, average) in average.iter_mut().enumerate() {
+            // Before the first good sample ever, the last good value is all there is.
+            out.position[axis] = average.finish().or(self.axes[axis].held());
+        }
+        out
+    }
+}
+
+/// The chain over `samples` once both axes hold a value: the period's no-touch and rejected
+/// counts. Kept out of line so that its few values stay in registers.
+#[inline(never)]
+fn steady<A: Averager>(
+    period: &Period,
+    samples: &[[f32; 2]],
+    [x, y]: [&mut JumpReject; 2],
+    [ax, ay]: &mut [A; 2],
+) -> (u16, u16) {
+    let (mut fx, mut fy) = (*x, *y);
+    let (mut no_touch, mut rejected) = (0u16, 0u16);
+    for &[cx, cy] in samples {
+        let (touched_x, jumped_x) = steady_step(period, 0, cx, &mut fx, ax);
+        let (touched_y, jumped_y) = steady_step(period, 1, cy, &mut fy, ay);
+        // Branches, not flag arithmetic: both are rare.
+        if !(touched_x && touched_y) {
+            no_touch += 1;
+        }
+        if jumped_x || jumped_y {
+            rejected += 1;
+        }
+    }
+    (*x, *y) = (fx, fy);
+    (no_touch, rejected)
+}
+
+/// One axis of one sample once the axis holds a value: (touch, rejected as a jump).
+#[inline(always)]
+fn steady_step<A: Averager>(
+    period: &Period,
+    axis: usize,
+    count: f32,
+    filter: &mut JumpReject,
+    average: &mut A,
+) -> (bool, bool) {
+    let verdict = period
+        .metres(axis, count)
+        .map(|m| filter.offer_after_first(m));
+    // A bad sample counts as the last meaningful value (§4.1).
+    average.push(filter.last());
+    (verdict.is_some(), verdict == Some(Verdict::Rejected))
+}
+
+/// What stays fixed over one period: the touch window and the calibration.
+struct Period {
+    touch: TouchWindow,
+    centre: [f32; 2],
+    scale: [f32; 2],
+}
+
+impl Period {
+    /// The reading in metres from the panel centre, `None` for no touch.
+    #[inline(always)]
+    fn metres(&self, axis: usize, count: f32) -> Option<f32> {
+        self.touch
+            .contains(count)
+            .then(|| (count - self.centre[axis]) * self.scale[axis])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::vec::Vec;
+
+    /// The chain as first written (one sample at a time through `is_touch`, the calibration
+    /// and `offer`, then a sorted median or an iterator sum): the one-pass filter must give
+    /// the same bits.
+    fn reference(
+        cfg: FilterConfig,
+        cal: PanelCalibration,
+        axes: &mut [JumpReject; 2],
+        raw: &[[f32; 2]],
+    ) -> FilteredPosition {
+        let raw = &raw[..raw.len().min(SAMPLES_MAX)];
+        let mut out = FilteredPosition::default();
+        let mut values = [Vec::new(), Vec::new()];
+        for sample in raw {
+            let (mut touched, mut jumped) = (true, false);
             for axis in 0..2 {
-                let count = sample[axis];
-                if is_touch(count, self.calibration.full_scale_counts) {
-                    let metres = self.calibration.position(axis, count);
-                    if self.axes[axis].offer(metres) == Verdict::Rejected {
-                        jumped = true;
-                    }
+                if no_touch_hold::is_touch(sample[axis], cal.full_scale_counts) {
+                    let m = cal.position(axis, sample[axis]);
+                    jumped |= axes[axis].offer(m) == Verdict::Rejected;
                 } else {
                     touched = false;
                 }
-                // A bad sample counts as the last meaningful value (§4.1).
-                if let Some(held) = self.axes[axis].held() {
-                    values[axis][counts[axis]] = held;
-                    counts[axis] += 1;
+                if let Some(h) = axes[axis].held() {
+                    values[axis].push(h);
                 }
             }
             out.no_touch += u16::from(!touched);
             out.rejected += u16::from(jumped);
         }
         for axis in 0..2 {
-            let vals = &mut values[axis][..counts[axis]];
-            out.position[axis] = match self.config.averaging {
-                Averaging::Mean => mean::mean(vals),
-                Averaging::Median => median::median(vals),
-            }
-            // Before the first good sample ever, the last good value is all there is.
-            .or(self.axes[axis].held());
+            let v = &mut values[axis];
+            let avg = match cfg.averaging {
+                Averaging::Mean => (!v.is_empty()).then(|| v.iter().sum::<f32>() / v.len() as f32),
+                Averaging::Median => {
+                    v.sort_unstable_by(f32::total_cmp);
+                    let mid = v.len() / 2;
+                    match v.len() {
+                        0 => None,
+                        n if n % 2 == 1 => Some(v[mid]),
+                        _ => Some(0.5 * (v[mid - 1] + v[mid])),
+                    }
+                }
+            };
+            out.position[axis] = avg.or(axes[axis].held());
         }
         out
+    }
+
+    fn bits(p: &FilteredPosition) -> ([Option<u32>; 2], u16, u16) {
+        (
+            p.position.map(|v| v.map(f32::to_bits)),
+            p.no_touch,
+            p.rejected,
+        )
+    }
+
+    #[test]
+    fn one_pass_equals_the_sample_by_sample_chain_bit_for_bit() {
+        let mut s = 0x9e37_79b9u32;
+        let mut next = move || {
+            s = s.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            s >> 8
+        };
+        let specials = [
+            0.0,
+            -0.0,
+            -3.0,
+            f32::NAN,
+            f32::INFINITY,
+            4096.0,
+            4095.0,
+            1.0,
+        ];
+        let cal = PanelCalibration::paper();
+        for (averaging, reacquire_after) in [
+            (Averaging::Mean, 25),
+            (Averaging::Median, 25),
+            (Averaging::Mean, 0),
+            (Averaging::Median, 3),
+        ] {
+            let cfg = FilterConfig {
+                averaging,
+                reacquire_after,
+                ..FilterConfig::paper()
+            };
+            let mut fast = PanelFilter::new(cfg, cal);
+            let mut axes = fast.axes;
+            let mut ball = [2048.0f32, 2048.0];
+            for period in 0..300 {
+                // Periods of every length, some beyond SAMPLES_MAX, some with no touch at all.
+                let n = (next() % 140) as usize;
+                let raw: Vec<[f32; 2]> = (0..n)
+                    .map(|_| {
+                        let mut sample = [0.0; 2];
+                        for (a, c) in sample.iter_mut().enumerate() {
+                            ball[a] = (ball[a] + (next() % 21) as f32 - 10.0).clamp(1.0, 4095.0);
+                            *c = match next() % 12 {
+                                _ if period < 3 => 0.0,
+                                0 => specials[(next() % 8) as usize],
+                                1 => (next() % 4095) as f32,
+                                _ => ball[a],
+                            };
+                        }
+                        sample
+                    })
+                    .collect();
+                let a = fast.filter_period(&raw);
+                let b = reference(cfg, cal, &mut axes, &raw);
+                assert_eq!(bits(&a), bits(&b), "{averaging:?}, period {period}");
+            }
+        }
     }
 }

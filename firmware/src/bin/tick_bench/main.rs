@@ -20,6 +20,7 @@ mod lqr2;
 mod mpc3_literal;
 mod pid;
 
+use ballplate_control::wire::encode_tick;
 use ballplate_control::{Averaging, ControlLoop, LoopConfig};
 use ballplate_firmware::SAMPLES_PER_PERIOD;
 use ballplate_firmware::gains;
@@ -54,7 +55,7 @@ fn main() -> ! {
         "calibration: {} SysTick ticks per 1000 instructions",
         (per_insn * 1000.0) as u32
     );
-    hprintln!("controller        insns/tick mean        max  DWT cycles max");
+    hprintln!("controller        insns/tick mean        max  DWT cycles max  output digest");
 
     let mut median = gains::LOOP_CONFIG;
     median.filters.averaging = Averaging::Median;
@@ -81,13 +82,16 @@ fn bench(preset: &str, variant: &str, config: &LoopConfig, per_insn: f32) {
     let mut control = ControlLoop::new(*config);
     let mut samples = [[0.0f32; 2]; SAMPLES_PER_PERIOD];
     let (mut sum, mut max, mut dwt_max) = (0u64, 0u32, 0u32);
+    let mut digest = Fnv1a::new();
     for k in 0..TICKS {
         synthetic_samples(config, k, &mut samples);
         let setpoint = setpoint_at_tick(k);
         let (s0, d0) = (SYST::get_current(), DWT::cycle_count());
-        let out = control.tick(&samples, setpoint);
+        // black_box: the whole tick is computed here, between the two clock readings.
+        let out = core::hint::black_box(control.tick(&samples, setpoint));
         let (s1, d1) = (SYST::get_current(), DWT::cycle_count());
-        core::hint::black_box(out);
+        // Every output word, so a change to the tick that alters any bit shows in the digest.
+        encode_tick(&out).iter().for_each(|&w| digest.word(w));
         // SysTick counts down and wraps at 24 bits.
         let ticks = s0.wrapping_sub(s1) & 0x00FF_FFFF;
         sum += u64::from(ticks);
@@ -97,13 +101,28 @@ fn bench(preset: &str, variant: &str, config: &LoopConfig, per_insn: f32) {
     let mean = sum as f32 / TICKS as f32 / per_insn;
     let worst = max as f32 / per_insn;
     hprintln!(
-        "{:<6} {:<9} {:>10} {:>10} {:>10}",
+        "{:<6} {:<9} {:>10} {:>10} {:>10}       {:016x}",
         preset,
         variant,
         mean as u32,
         worst as u32,
-        dwt_max
+        dwt_max,
+        digest.0
     );
+}
+
+/// FNV-1a over 32-bit words: a digest of all outputs of one run, to compare two builds.
+struct Fnv1a(u64);
+
+impl Fnv1a {
+    fn new() -> Self {
+        Self(0xcbf2_9ce4_8422_2325)
+    }
+    fn word(&mut self, w: u32) {
+        for b in w.to_le_bytes() {
+            self.0 = (self.0 ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
 }
 
 /// SysTick ticks per executed instruction, from a loop of exactly two instructions per pass.
