@@ -53,9 +53,8 @@ impl JumpReject {
     /// sample after the first period that saw the ball; the filter's loop hoists the test.
     #[inline(always)]
     pub fn offer_after_first(&mut self, value: f32) -> Verdict {
-        // A NaN threshold fails the test for every reading: a broken config cannot let spikes
-        // in.
-        if (value - self.last).abs() <= self.threshold {
+        // A broken config (NaN threshold) cannot let spikes in: see `is_near`.
+        if self.is_near(value) {
             return self.accept(value);
         }
         let (consecutive, reacquire) = count_jump(self.consecutive, self.reacquire_after);
@@ -67,14 +66,22 @@ impl JumpReject {
         }
     }
 
+    /// Within the jump threshold of the last accepted value. A NaN threshold fails the test
+    /// for every reading.
+    #[inline(always)]
+    pub fn is_near(&self, value: f32) -> bool {
+        (value - self.last).abs() <= self.threshold
+    }
+
     /// The value held from now on.
     #[inline(always)]
     pub fn last(&self) -> f32 {
         self.last
     }
 
+    /// Takes `value` as the held one (what `offer` does with a reading it accepts).
     #[inline(always)]
-    fn accept(&mut self, value: f32) -> Verdict {
+    pub fn accept(&mut self, value: f32) -> Verdict {
         self.consecutive = 0;
         self.last = value;
         Verdict::Accepted

@@ -131,38 +131,57 @@ fn steady<A: Averager>(
     [x, y]: [&mut JumpReject; 2],
     [ax, ay]: &mut [A; 2],
 ) -> (u16, u16) {
-    let (mut fx, mut fy) = (*x, *y);
+    let mut axes = [*x, *y];
     let (mut no_touch, mut rejected) = (0u16, 0u16);
-    for &[cx, cy] in samples {
-        let (touched_x, jumped_x) = steady_step(period, 0, cx, &mut fx, ax);
-        let (touched_y, jumped_y) = steady_step(period, 1, cy, &mut fy, ay);
-        // Branches, not flag arithmetic: both are rare.
-        if !(touched_x && touched_y) {
-            no_touch += 1;
+    for &sample in samples {
+        let touched = [
+            period.touch.contains(sample[0]),
+            period.touch.contains(sample[1]),
+        ];
+        match touched {
+            // The common sample: a touch on both axes, and no jump.
+            [true, true]
+                if axes[0].is_near(period.metres_of_touch(0, sample[0]))
+                    && axes[1].is_near(period.metres_of_touch(1, sample[1])) =>
+            {
+                axes[0].accept(period.metres_of_touch(0, sample[0]));
+                axes[1].accept(period.metres_of_touch(1, sample[1]));
+            }
+            // A dropout (the films do not touch): both axes hold.
+            [false, false] => no_touch += 1,
+            _ => {
+                let (next, touched, jumped) = rare_sample(period, sample, axes);
+                axes = next;
+                no_touch += u16::from(!touched);
+                rejected += u16::from(jumped);
+            }
         }
-        if jumped_x || jumped_y {
-            rejected += 1;
-        }
+        // A bad sample counts as the last meaningful value (§4.1).
+        ax.push(axes[0].last());
+        ay.push(axes[1].last());
     }
-    (*x, *y) = (fx, fy);
+    [*x, *y] = axes;
     (no_touch, rejected)
 }
 
-/// One axis of one sample once the axis holds a value: (touch, rejected as a jump).
-#[inline(always)]
-fn steady_step<A: Averager>(
+/// A sample with a no-touch or a jump on some axis: rare, so out of the loop, and on values
+/// so that the loop's state need not live in memory. Returns the filters, touch on both axes,
+/// jump on either.
+#[cold]
+#[inline(never)]
+fn rare_sample(
     period: &Period,
-    axis: usize,
-    count: f32,
-    filter: &mut JumpReject,
-    average: &mut A,
-) -> (bool, bool) {
-    let verdict = period
-        .metres(axis, count)
-        .map(|m| filter.offer_after_first(m));
-    // A bad sample counts as the last meaningful value (§4.1).
-    average.push(filter.last());
-    (verdict.is_some(), verdict == Some(Verdict::Rejected))
+    sample: [f32; 2],
+    mut axes: [JumpReject; 2],
+) -> ([JumpReject; 2], bool, bool) {
+    let (mut touched, mut jumped) = (true, false);
+    for (axis, filter) in axes.iter_mut().enumerate() {
+        match period.metres(axis, sample[axis]) {
+            Some(m) => jumped |= filter.offer_after_first(m) == Verdict::Rejected,
+            None => touched = false,
+        }
+    }
+    (axes, touched, jumped)
 }
 
 /// What stays fixed over one period: the touch window and the calibration.
@@ -178,7 +197,13 @@ impl Period {
     fn metres(&self, axis: usize, count: f32) -> Option<f32> {
         self.touch
             .contains(count)
-            .then(|| (count - self.centre[axis]) * self.scale[axis])
+            .then(|| self.metres_of_touch(axis, count))
+    }
+
+    /// The metres of a reading known to be a touch.
+    #[inline(always)]
+    fn metres_of_touch(&self, axis: usize, count: f32) -> f32 {
+        (count - self.centre[axis]) * self.scale[axis]
     }
 }
 
