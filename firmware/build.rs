@@ -1,9 +1,20 @@
-//! Puts memory.x where the linker finds it (cortex-m-rt's link.x includes it) and relinks when
-//! it changes.
+//! Puts memory.x where the linker finds it (cortex-m-rt's link.x includes it), and generates
+//! the gain tables from `ballplate-design` (build scripts run on the host, so the f64 design
+//! code never reaches the board):
+//!
+//! - `$OUT_DIR/gains.rs`: the flown controller, the preset named by `FLOWN` below or by the
+//!   environment variable `BALLPLATE_FLOWN` (`pid`, `lqr2`, `mpc1`, …, as `ballplate design`
+//!   takes them);
+//! - `$OUT_DIR/bench_*.rs`: the tick bench's other controllers (LQR2, PID and MPC3 with the
+//!   literal law of eq. 34).
 
+use ballplate_design::{Design, DesignOptions, MpcForm, Preset, design, emit_rust};
 use std::env;
 use std::fs;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+
+/// The controller the rig flies: the one place to change it.
+const FLOWN: &str = "mpc3";
 
 fn main() {
     let out = PathBuf::from(env::var_os("OUT_DIR").expect("cargo sets OUT_DIR"));
@@ -11,4 +22,39 @@ fn main() {
     println!("cargo:rustc-link-search={}", out.display());
     println!("cargo:rerun-if-changed=memory.x");
     println!("cargo:rerun-if-changed=build.rs");
+    println!("cargo:rerun-if-env-changed=BALLPLATE_FLOWN");
+
+    let flown = env::var("BALLPLATE_FLOWN").unwrap_or_else(|_| FLOWN.to_string());
+    let preset = Preset::from_name(&flown).unwrap_or_else(|e| {
+        panic!("BALLPLATE_FLOWN: {e} (a preset name such as mpc3, lqr2 or pid)")
+    });
+    write(&out, "gains.rs", &generate(preset, MpcForm::Reduced));
+    write(
+        &out,
+        "bench_lqr2.rs",
+        &generate(Preset::Lqr2, MpcForm::Reduced),
+    );
+    write(
+        &out,
+        "bench_pid.rs",
+        &generate(Preset::Pid, MpcForm::Reduced),
+    );
+    write(
+        &out,
+        "bench_mpc3_literal.rs",
+        &generate(Preset::Mpc3, MpcForm::Literal),
+    );
+}
+
+fn generate(preset: Preset, mpc_form: MpcForm) -> Design {
+    let options = DesignOptions {
+        mpc_form,
+        ..DesignOptions::default()
+    };
+    design(preset, &options).unwrap_or_else(|e| panic!("design of {preset}: {e}"))
+}
+
+fn write(dir: &Path, name: &str, d: &Design) {
+    let path = dir.join(name);
+    fs::write(&path, emit_rust(d)).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
 }

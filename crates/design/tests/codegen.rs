@@ -1,20 +1,9 @@
-//! The emitted Rust source: every number round-trips, and checked-in copies compile and equal
-//! the design (set BALLPLATE_BLESS=1 to regenerate them after a deliberate change).
+//! The emitted Rust source, which the firmware's build script generates and compiles (no copy
+//! is committed): every number round-trips, and the expression is the design's `LoopConfig`
+//! field for field.
 
 use ballplate_control::LoopConfig;
 use ballplate_design::{DesignOptions, MpcForm, Preset, design, emit_rust};
-
-#[allow(dead_code)]
-mod lqr2 {
-    include!("generated/lqr2.rs");
-}
-mod mpc3 {
-    include!("generated/mpc3.rs");
-}
-#[allow(dead_code)]
-mod pid {
-    include!("generated/pid.rs");
-}
 
 /// Every numeric literal of the emitted text, in order of appearance, as f32.
 fn literals(text: &str) -> Vec<f32> {
@@ -96,33 +85,46 @@ fn every_emitted_number_round_trips() {
     }
 }
 
-fn check_golden(name: &str, preset: Preset, compiled: &LoopConfig) {
-    let d = design(preset, &DesignOptions::default()).unwrap();
-    let text = emit_rust(&d);
-    // The package folder of this run, not the compile-time one: a shared target folder can
-    // hold a binary built in another checkout.
-    let package = std::env::var("CARGO_MANIFEST_DIR")
-        .unwrap_or_else(|_| env!("CARGO_MANIFEST_DIR").to_string());
-    let path = format!("{package}/tests/generated/{name}.rs");
-    if std::env::var_os("BALLPLATE_BLESS").is_some() {
-        std::fs::write(&path, &text).unwrap();
-        return;
+/// The `LOOP_CONFIG` expression with paths, whitespace and trailing commas removed and the
+/// float constants spelled as `Debug` spells them.
+fn normalised_expression(text: &str) -> String {
+    let expr = text
+        .split_once("LOOP_CONFIG: ballplate_control::LoopConfig = ")
+        .expect("LOOP_CONFIG")
+        .1;
+    let expr = expr.trim_end().strip_suffix(';').expect("closing ;");
+    let mut e = expr.replace("ballplate_control::", "");
+    for (from, to) in [
+        ("ControllerGains::", ""),
+        ("MpcLaw::", ""),
+        ("Averaging::", ""),
+        ("f32::NEG_INFINITY", "-inf"),
+        ("f32::INFINITY", "inf"),
+        ("f32::NAN", "NaN"),
+    ] {
+        e = e.replace(from, to);
     }
-    let on_disk = std::fs::read_to_string(&path).unwrap();
-    assert_eq!(
-        on_disk, text,
-        "{path} is stale; regenerate with BALLPLATE_BLESS=1"
-    );
-    // The checked-in file compiled as part of this test and holds exactly the design.
-    assert_eq!(compiled, &d.to_loop_config());
+    e.retain(|c| !c.is_whitespace());
+    e.replace(",]", "]").replace(",}", "}").replace(",)", ")")
 }
 
 #[test]
-fn emitted_files_compile_and_equal_the_design() {
-    check_golden("lqr2", Preset::Lqr2, &lqr2::LOOP_CONFIG);
-    check_golden("mpc3", Preset::Mpc3, &mpc3::LOOP_CONFIG);
-    check_golden("pid", Preset::Pid, &pid::LOOP_CONFIG);
-    assert_eq!(lqr2::PRESET, "lqr2");
-    assert_eq!(mpc3::TS, 0.05);
-    assert_eq!(mpc3::PRESET, "mpc3");
+fn the_emitted_expression_is_the_designs_config_field_for_field() {
+    // Debug prints every field by name, in order, with floats in their shortest round-trip
+    // form: equal text means the compiled constant equals the design (names, nesting, order
+    // and values), for every preset and both MPC forms.
+    for form in [MpcForm::Reduced, MpcForm::Literal] {
+        let opts = DesignOptions {
+            mpc_form: form,
+            ..DesignOptions::default()
+        };
+        for p in Preset::ALL {
+            let d = design(p, &opts).unwrap();
+            let text = emit_rust(&d);
+            let mut debug = format!("{:?}", d.to_loop_config());
+            debug.retain(|c| !c.is_whitespace());
+            assert_eq!(normalised_expression(&text), debug, "{p} ({form:?})");
+            assert!(text.contains(&format!("pub const PRESET: &str = \"{}\";", d.name())));
+        }
+    }
 }

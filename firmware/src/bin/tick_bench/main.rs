@@ -8,17 +8,20 @@
 //! SysTick runs on that clock, so SysTick ticks, calibrated against a loop of known length,
 //! count instructions. See firmware/README.md for the command line.
 //!
-//! Gains: `mpc3` is the flown `gains.rs` (reduced law); the others were generated from the
-//! repository root with
-//! `ballplate design firmware/src/bin/tick_bench/mpc3_literal.toml --emit-rust firmware/src/bin/tick_bench/mpc3_literal.rs`,
-//! `ballplate design lqr2 --emit-rust firmware/src/bin/tick_bench/lqr2.rs` and
-//! `ballplate design pid --emit-rust firmware/src/bin/tick_bench/pid.rs`.
+//! Gains: `mpc3` is the flown `gains` (reduced law); the others (MPC3 with the literal law,
+//! LQR2, PID) are generated beside it by the firmware's `build.rs`.
 #![no_std]
 #![no_main]
 
-mod lqr2;
-mod mpc3_literal;
-mod pid;
+mod lqr2 {
+    include!(concat!(env!("OUT_DIR"), "/bench_lqr2.rs"));
+}
+mod mpc3_literal {
+    include!(concat!(env!("OUT_DIR"), "/bench_mpc3_literal.rs"));
+}
+mod pid {
+    include!(concat!(env!("OUT_DIR"), "/bench_pid.rs"));
+}
 
 use ballplate_control::wire::encode_tick;
 use ballplate_control::{Averaging, ControlLoop, LoopConfig};
