@@ -15,6 +15,7 @@ pub mod gains {
 pub mod panel;
 pub mod schedule;
 pub mod servo;
+pub mod telemetry_link;
 pub mod timing;
 
 /// Core clock, Hz: the paper's 84 MHz, the F401's maximum.

@@ -8,6 +8,7 @@ mod output;
 mod paper;
 mod parallel;
 mod replay_cmd;
+mod rig_log_cmd;
 mod run_cmd;
 mod sweep_cmd;
 
@@ -92,6 +93,16 @@ enum Command {
         json: bool,
         #[command(flatten)]
         lab: LabArgs,
+    },
+    /// Decode the rig's telemetry (a captured byte file or a serial device such as
+    /// /dev/ttyUSB0) into a run CSV.
+    RigLog {
+        source: PathBuf,
+        #[arg(long, value_name = "FILE")]
+        csv: PathBuf,
+        /// Stop after this many records (a serial device sends until it is unplugged).
+        #[arg(long, value_name = "N")]
+        records: Option<usize>,
     },
     /// Fit one plant to a rig's observations (metric targets, recorded runs) and write it as a
     /// plant file with a report.
@@ -221,6 +232,11 @@ fn main() -> ExitCode {
         } => lab
             .overrides()
             .and_then(|o| replay_cmd::run(&out, json, scenes.as_deref(), jobs, &o)),
+        Command::RigLog {
+            source,
+            csv,
+            records,
+        } => rig_log_cmd::run(&source, &csv, records),
         Command::Check { scene, lab } => lab.overrides().and_then(|o| run_cmd::check(&scene, &o)),
         Command::Sweep {
             sweep,

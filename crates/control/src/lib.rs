@@ -19,6 +19,7 @@ pub mod kalman;
 pub mod linalg;
 pub mod projection;
 pub mod pwm;
+pub mod telemetry;
 pub mod tick;
 pub mod wire;
 

@@ -20,6 +20,15 @@ pub fn default_elf() -> PathBuf {
     )
 }
 
+/// Where the PIL image's telemetry (USART1) goes: the file `$BALLPLATE_PIL_TELEMETRY`, or
+/// nowhere. The image sends the rig's frames either way; QEMU's `-serial` decides.
+fn telemetry_serial() -> String {
+    std::env::var_os("BALLPLATE_PIL_TELEMETRY").map_or_else(
+        || "none".to_string(),
+        |p| format!("file:{}", Path::new(&p).display()),
+    )
+}
+
 /// The emulated controller.
 pub struct PilLoop {
     child: Child,
@@ -45,8 +54,8 @@ impl PilLoop {
                 "-monitor",
                 "none",
                 "-serial",
-                "none",
             ])
+            .arg(telemetry_serial())
             .args(["-semihosting-config", "enable=on,target=native", "-kernel"])
             .arg(elf)
             .stdin(Stdio::piped())

@@ -1,16 +1,20 @@
 //! The rig's firmware: TIM3 at 1/T_s (20 Hz) samples the panel n = 50 times, calls the shared
 //! `ControlLoop::tick` and writes the servo compare values; TIM2 generates the servo PWMs in
 //! hardware. The set-point schedule advances with the control ticks (see `schedule`).
+//! Each period's telemetry record is left in a one-record mailbox by the TIM3 handler and sent
+//! on USART1 (PB6) by the idle loop, so sending never delays a control period.
 #![no_std]
 #![no_main]
 
 use core::cell::RefCell;
 
 use ballplate_control::ControlLoop;
+use ballplate_control::telemetry::{FRAME_MAX, Record, encode_frame};
 use ballplate_firmware::gains::LOOP_CONFIG;
 use ballplate_firmware::panel::{Panel, Sample};
 use ballplate_firmware::schedule::setpoint_at_tick;
 use ballplate_firmware::servo::Servo;
+use ballplate_firmware::telemetry_link::{BAUD, Usart1Registers};
 use ballplate_firmware::{CONTROL_HZ, SAMPLES_PER_PERIOD, SYSCLK_HZ, timing};
 use cortex_m::interrupt::Mutex;
 use cortex_m::peripheral::DWT;
@@ -33,6 +37,9 @@ struct Rig {
     samples: [Sample; SAMPLES_PER_PERIOD],
     /// Control ticks since start, for the set-point schedule.
     k: u32,
+    /// The last period's telemetry, until the idle loop takes it. A record the idle loop has
+    /// not taken yet is overwritten (the tick numbers in the log show the gap).
+    telemetry: Option<Record>,
 }
 
 static RIG: Mutex<RefCell<Option<Rig>>> = Mutex::new(RefCell::new(None));
@@ -70,6 +77,11 @@ fn main() -> ! {
     let level = ballplate_control::pwm::compare_values([0.0; 2], &LOOP_CONFIG.pwm);
     let servo = Servo::new(dp.TIM2, gpiob.pb10, gpioa.pa1, level, &mut rcc);
 
+    // Telemetry out on USART1 TX = PB6 (AF7). PA2/PA3 (USART2) are panel pins (Table 1). The
+    // handle only configures the peripheral; bytes go out through `Usart1Registers`.
+    let _telemetry_tx: stm32f4xx_hal::serial::Tx<pac::USART1, u8> =
+        dp.USART1.tx(gpiob.pb6, BAUD.bps(), &mut rcc).unwrap();
+
     let mut timer = dp.TIM3.counter_hz(&mut rcc);
     timer.start(CONTROL_HZ.Hz()).unwrap();
     timer.listen(Event::Update);
@@ -82,6 +94,7 @@ fn main() -> ! {
             timer,
             samples: [[0.0; 2]; SAMPLES_PER_PERIOD],
             k: 0,
+            telemetry: None,
         }));
     });
 
@@ -89,8 +102,21 @@ fn main() -> ! {
     // section because none is active here.
     unsafe { cortex_m::peripheral::NVIC::unmask(pac::Interrupt::TIM3) };
 
+    let mut frame = [0u8; FRAME_MAX];
     loop {
         cortex_m::asm::wfi();
+        // The idle loop: TIM3 preempts it at any byte. Taking the record is a copy of 64 bytes
+        // inside a short critical section; encoding and sending happen outside it.
+        let record = cortex_m::interrupt::free(|cs| {
+            RIG.borrow(cs)
+                .borrow_mut()
+                .as_mut()
+                .and_then(|r| r.telemetry.take())
+        });
+        if let Some(record) = record {
+            let len = encode_frame(&record, &mut frame);
+            Usart1Registers.send(&frame[..len]);
+        }
     }
 }
 
@@ -109,7 +135,15 @@ fn TIM3() {
 
         let tick_start = DWT::cycle_count();
         let out = rig.control.tick(&rig.samples, setpoint);
-        timing::TICK.record(tick_start, DWT::cycle_count());
+        let tick_end = DWT::cycle_count();
+        timing::TICK.record(tick_start, tick_end);
+        rig.telemetry = Some(Record {
+            tick: rig.k,
+            ts: LOOP_CONFIG.model.ts,
+            setpoint,
+            output: out,
+            cycles: tick_end.wrapping_sub(tick_start),
+        });
 
         rig.servo.set_compare(out.compare);
         rig.k = rig.k.saturating_add(1);

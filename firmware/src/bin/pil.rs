@@ -12,12 +12,17 @@
 //!
 //! Lines are parsed as they arrive, so no buffer holds a whole configuration line. Only the
 //! core's semihosting is used: the same image would run on the board under a debugger.
+//!
+//! After each tick the image also sends the rig's telemetry frame
+//! (`ballplate_control::telemetry`) on USART1, as the rig firmware does; QEMU writes it wherever
+//! `-serial` points (the PIL runner: `$BALLPLATE_PIL_TELEMETRY`, else nowhere).
 #![no_std]
 #![no_main]
 
 use ballplate_control::ControlLoop;
+use ballplate_control::telemetry::{FRAME_MAX, Record, encode_frame};
 use ballplate_control::wire::{CONFIG_WORDS_MAX, TICK_WORDS, decode_config, encode_tick};
-use ballplate_firmware as _;
+use ballplate_firmware::telemetry_link::Usart1Registers;
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, nr, syscall};
 use panic_halt as _;
@@ -141,11 +146,14 @@ fn main() -> ! {
     let control = unsafe { &mut *core::ptr::addr_of_mut!(LOOP) };
     let mut out = [0u8; 2 + 9 * TICK_WORDS];
     let mut samples = [[0.0f32; 2]; SAMPLES_MAX];
+    let mut frame = [0u8; FRAME_MAX];
+    let mut tick = 0u32;
     while let Some((command, n)) = console.message(words) {
         let words = words.get(..n).unwrap_or(&[]);
         match (command, control.as_mut()) {
             (b'C', _) => {
                 *control = decode_config(words).map(ControlLoop::new);
+                tick = 0;
                 console.write(if control.is_some() { b"OK\n" } else { b"ERR\n" });
             }
             (b'M', Some(c)) if words.len() == 2 => {
@@ -161,7 +169,19 @@ fn main() -> ! {
                     ];
                 }
                 let sp = [f32::from_bits(words[0]), f32::from_bits(words[1])];
+                let start = cortex_m::peripheral::DWT::cycle_count();
                 let t = c.tick(&samples[..k], sp);
+                let cycles = cortex_m::peripheral::DWT::cycle_count().wrapping_sub(start);
+                let record = Record {
+                    tick,
+                    ts: c.config().model.ts,
+                    setpoint: sp,
+                    output: t,
+                    cycles,
+                };
+                let len = encode_frame(&record, &mut frame);
+                Usart1Registers.send(&frame[..len]);
+                tick = tick.wrapping_add(1);
                 let len = hex_line(b'U', &encode_tick(&t), &mut out);
                 console.write(&out[..len]);
             }
