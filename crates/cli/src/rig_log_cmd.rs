@@ -81,6 +81,9 @@ impl FrameReader {
 }
 
 pub fn run(source: &Path, csv: &Path, records_max: Option<usize>) -> Result<(), Failure> {
+    if records_max == Some(0) {
+        return Err(Failure::input("--records: expected at least 1"));
+    }
     let name = source.display();
     let mut file = std::fs::File::open(source)
         .map_err(|e| Failure::input(format!("{name}: cannot open: {e}")))?;

@@ -209,7 +209,9 @@ mod tests {
                     no_touch: 5,
                     rejected: 1,
                 },
-                estimate: tick.is_multiple_of(2).then_some([0.01, -0.2, f32::NAN, -0.0]),
+                estimate: tick
+                    .is_multiple_of(2)
+                    .then_some([0.01, -0.2, f32::NAN, -0.0]),
             },
             cycles: tick.wrapping_add(0x0100_0000),
         }
