@@ -9,6 +9,9 @@
 #![no_std]
 #![forbid(unsafe_code)]
 
+#[cfg(test)]
+extern crate std;
+
 pub mod config;
 pub mod controllers;
 pub mod filters;
@@ -16,6 +19,7 @@ pub mod kalman;
 pub mod linalg;
 pub mod projection;
 pub mod pwm;
+pub mod telemetry;
 pub mod tick;
 pub mod wire;
 
