@@ -10,6 +10,9 @@ mod parallel;
 mod replay_cmd;
 mod run_cmd;
 mod sweep_cmd;
+mod sweep_journal;
+mod sweep_manifest;
+mod sweep_merge;
 
 use ballplate_lab::overrides::Override;
 use clap::{Parser, Subcommand};
@@ -92,6 +95,15 @@ enum Command {
         json: bool,
         #[command(flatten)]
         lab: LabArgs,
+    },
+    /// Join the shard tables of one sweep (`sweep --shard I/N`, each with its manifest) into
+    /// the table an unsharded run writes.
+    SweepMerge {
+        /// Folders holding `sweep_I_of_N.csv` and `sweep_I_of_N.manifest.json`.
+        #[arg(required = true, value_name = "DIR")]
+        dirs: Vec<PathBuf>,
+        #[arg(long, value_name = "DIR", default_value = "out")]
+        out: PathBuf,
     },
     /// Fit one plant to a rig's observations (metric targets, recorded runs) and write it as a
     /// plant file with a report.
@@ -232,6 +244,7 @@ fn main() -> ExitCode {
         } => lab
             .overrides()
             .and_then(|o| sweep_cmd::run(&sweep, &out, jobs, shard, json, &o)),
+        Command::SweepMerge { dirs, out } => sweep_merge::run(&dirs, &out),
         Command::Calibrate {
             calibration,
             out,

@@ -1,9 +1,12 @@
-//! Runs independent jobs on a few threads, in order of submission, with a progress bar that
-//! stays quiet when stderr is not a terminal.
+//! Runs independent jobs on a rayon pool, results in item order, with indicatif's bar and ETA
+//! on a terminal and a line every 5 % when stderr is not one (logs, batch jobs).
 
+use crate::Failure;
 use indicatif::{ProgressBar, ProgressStyle};
-use std::sync::Mutex;
+use rayon::prelude::*;
+use std::io::IsTerminal;
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
 
 /// `f` applied to every item on `jobs` threads (default: one per core); results in item order.
 pub fn map<T: Sync, R: Send>(
@@ -11,37 +14,45 @@ pub fn map<T: Sync, R: Send>(
     jobs: Option<usize>,
     what: &str,
     f: impl Fn(&T) -> R + Sync,
-) -> Vec<R> {
+) -> Result<Vec<R>, Failure> {
     let jobs = jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
         .clamp(1, items.len().max(1));
-    let bar = ProgressBar::new(items.len() as u64);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .build()
+        .map_err(|e| Failure::other(format!("cannot start the worker threads: {e}")))?;
+    let total = items.len();
+    let bar = ProgressBar::new(total as u64);
     bar.set_style(
-        ProgressStyle::with_template(&format!("{{bar:30}} {{pos}}/{{len}} {what}"))
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        ProgressStyle::with_template(&format!(
+            "{{bar:30}} {{pos}}/{{len}} {what} [{{elapsed_precise}}, eta {{eta}}]"
+        ))
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<Option<R>>> = Mutex::new((0..items.len()).map(|_| None).collect());
-    std::thread::scope(|s| {
-        for _ in 0..jobs {
-            s.spawn(|| {
-                loop {
-                    let i = next.fetch_add(1, Ordering::Relaxed);
-                    let Some(item) = items.get(i) else { break };
-                    let r = f(item);
-                    bar.inc(1);
-                    if let Ok(mut all) = results.lock() {
-                        all[i] = Some(r);
-                    }
+    let lines = !std::io::stderr().is_terminal();
+    let step = (total / 20).max(1);
+    let done = AtomicUsize::new(0);
+    let started = Instant::now();
+    let results = pool.install(|| {
+        items
+            .par_iter()
+            // One item per task: runs differ in length (a ball that leaves ends early), and
+            // idle threads steal single runs rather than halves of the list.
+            .with_max_len(1)
+            .map(|item| {
+                let r = f(item);
+                bar.inc(1);
+                let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+                if lines && (n.is_multiple_of(step) || n == total) {
+                    let s = started.elapsed().as_secs_f64();
+                    let eta = s / n as f64 * (total - n) as f64;
+                    eprintln!("{what}: {n}/{total} done, {s:.0} s, eta {eta:.0} s");
                 }
-            });
-        }
+                r
+            })
+            .collect()
     });
     bar.finish_and_clear();
-    results
-        .into_inner()
-        .unwrap_or_default()
-        .into_iter()
-        .flatten()
-        .collect()
+    Ok(results)
 }

@@ -38,7 +38,7 @@ pub fn run(
     })?;
     let results = parallel::map(&scenes, jobs, "scenes", |(stem, scene)| {
         run_one(stem, scene, out)
-    });
+    })?;
     let mut runs = Vec::new();
     for r in results {
         runs.push(r?);

@@ -1,15 +1,36 @@
 //! `ballplate sweep <sweep.toml> [--out DIR] [--jobs N] [--shard I/N] [--json]`: a grid of
-//! scene variants and seeds, one summary row per run.
+//! scene variants and seeds, one summary row per run. Runs go to a journal as they finish
+//! (`sweep_journal.rs`), so rerunning an interrupted sweep does only what is left; the table
+//! and its manifest (`sweep_manifest.rs`) are written at the end, atomically. A run that ends
+//! early (the ball leaves, the state diverges or turns non-finite) or cannot run at all is a
+//! row with its `end` and empty metrics; the sweep goes on.
 
 use crate::Failure;
-use crate::output::write_atomically;
 use crate::parallel;
 use crate::run_cmd::run_json;
+use crate::sweep_journal::{self, Entry, Journal};
+use crate::sweep_manifest::{self, sweep_hash};
 use ballplate_lab::overrides::Override;
 use ballplate_lab::sweep::{SweepPoint, load};
+use ballplate_lab::{End, RunResult};
+use std::collections::BTreeSet;
 use std::fmt::Write as _;
 use std::path::Path;
 
+/// The metric columns, after `index`, the grid keys, `seed` and `end`.
+const METRICS: [&str; 11] = [
+    "ise_x",
+    "ise_y",
+    "settling_x_avg_s",
+    "settling_y_avg_s",
+    "overshoot_x_pct",
+    "overshoot_y_pct",
+    "steady_error_x_mm",
+    "steady_error_y_mm",
+    "stalls",
+    "stalled_s",
+    "panel_dropouts",
+];
 /// Parses `I/N` with 0 ≤ I < N.
 pub fn parse_shard(s: &str) -> Result<(usize, usize), String> {
     let (i, n) = s.split_once('/').ok_or("expected I/N, e.g. 0/4")?;
@@ -35,85 +56,184 @@ pub fn run(
     json: bool,
     plant: &[Override],
 ) -> Result<(), Failure> {
-    let points = load(path, shard, plant).map_err(|e| Failure::input(e.0))?;
+    // The whole grid, whichever shard runs: its hash names the sweep in journal and manifest.
+    let all = load(path, (0, 1), plant).map_err(|e| Failure::input(e.0))?;
+    let header = header(&all);
+    let hash = sweep_hash(&all, &header)?;
+    let points: Vec<&SweepPoint> = all
+        .iter()
+        .filter(|p| p.index % shard.1 == shard.0)
+        .collect();
     std::fs::create_dir_all(out).map_err(|e| {
         Failure::input(format!(
             "{}: cannot create the output folder: {e}",
             out.display()
         ))
     })?;
-    let results = parallel::map(&points, jobs, "runs", |p: &SweepPoint| {
-        ballplate_lab::run(&p.scene, Some(p.seed))
-    });
-    let mut rows = Vec::new();
-    for (p, r) in points.iter().zip(results) {
-        let r =
-            r.map_err(|e| Failure::input(format!("{}: run {}: {e}", path.display(), p.index)))?;
-        rows.push((p, r));
+    let stem = sweep_manifest::stem(shard);
+    let wanted: BTreeSet<usize> = points.iter().map(|p| p.index).collect();
+    let (journal, mut done) = Journal::open(
+        &out.join(format!("{stem}.journal.jsonl")),
+        &hash,
+        &sweep_journal::build_id(),
+        &wanted,
+    )?;
+    if !done.is_empty() {
+        eprintln!(
+            "sweep: resuming: {} of {} runs already done",
+            done.len(),
+            points.len()
+        );
+    }
+    let pending: Vec<&SweepPoint> = points
+        .iter()
+        .copied()
+        .filter(|p| !done.contains_key(&p.index))
+        .collect();
+    let finished = parallel::map(&pending, jobs, "runs", |p: &&SweepPoint| {
+        let entry = entry(p, ballplate_lab::run(&p.scene, Some(p.seed)));
+        journal.append(&entry).map(|()| entry)
+    })?;
+    for e in finished {
+        let e = e?;
+        done.insert(e.index, e);
     }
 
-    let keys: Vec<&str> = points.first().map_or(Vec::new(), |p| {
-        p.values.iter().map(|(k, _)| k.as_str()).collect()
-    });
-    let mut csv = String::from("index");
-    for k in &keys {
-        let _ = write!(csv, ",{k}");
+    let mut csv = header;
+    csv.push('\n');
+    let mut early = 0;
+    for e in done.values() {
+        csv.push_str(&e.csv);
+        csv.push('\n');
+        early += usize::from(e.end != End::Completed.as_str());
     }
-    csv.push_str(",seed,end,ise_x,ise_y,settling_x_avg_s,settling_y_avg_s,overshoot_x_pct,overshoot_y_pct,steady_error_x_mm,steady_error_y_mm,stalls,stalled_s,panel_dropouts\n");
-    let opt = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
-    for (p, r) in &rows {
-        let m = &r.metrics;
-        let _ = write!(csv, "{}", p.index);
-        for (_, v) in &p.values {
-            let _ = write!(csv, ",{}", v.replace(',', ";"));
-        }
-        let _ = writeln!(
-            csv,
-            ",{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            p.seed,
-            r.end.as_str(),
-            m.ise.x,
-            m.ise.y,
-            opt(m.settling_s.x.map(|s| s.avg)),
-            opt(m.settling_s.y.map(|s| s.avg)),
-            m.overshoot_pct.x,
-            m.overshoot_pct.y,
-            m.steady_error_mm.x,
-            m.steady_error_mm.y,
-            m.stalls,
-            m.stalled_s,
-            m.panel_dropouts
-        );
-    }
-    let name = if shard.1 == 1 {
-        "sweep.csv".to_string()
-    } else {
-        format!("sweep_{}_of_{}.csv", shard.0, shard.1)
-    };
-    let file = out.join(name);
-    write_atomically(&file, csv.as_bytes())?;
+    let file = sweep_manifest::write_table(out, &hash, shard, all.len(), done.len(), &csv)?;
+    journal.remove()?;
     if json {
-        let runs: Vec<_> = rows
-            .iter()
-            .map(|(p, r)| {
-                let mut v = run_json(r);
-                v["index"] = p.index.into();
-                v["values"] = p
-                    .values
-                    .iter()
-                    .map(|(k, val)| (k.clone(), serde_json::Value::String(val.clone())))
-                    .collect::<serde_json::Map<_, _>>()
-                    .into();
-                v
-            })
-            .collect();
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&runs).unwrap_or_default()
-        );
+        let runs: Vec<&str> = done.values().map(|e| e.json.as_str()).collect();
+        println!("{}", pretty_array(&runs));
     } else {
         print!("{csv}");
-        println!("{} runs written to {}", rows.len(), file.display());
+        println!("{} runs written to {}", done.len(), file.display());
+    }
+    if early > 0 {
+        eprintln!(
+            "sweep: {early} of {} runs did not complete (see the end column)",
+            done.len()
+        );
     }
     Ok(())
+}
+
+/// `index`, the grid keys, `seed`, `end` and the metrics.
+fn header(all: &[SweepPoint]) -> String {
+    let mut h = String::from("index");
+    for (k, _) in all.first().map_or(&[][..], |p| &p.values[..]) {
+        let _ = write!(h, ",{k}");
+    }
+    h.push_str(",seed,end");
+    for m in METRICS {
+        let _ = write!(h, ",{m}");
+    }
+    h
+}
+
+/// A finished point as its table row and JSON. A run that did not complete keeps its `end`
+/// and leaves the metrics empty: numbers of a run cut short would not compare with the rest.
+fn entry(p: &SweepPoint, r: Result<RunResult, String>) -> Entry {
+    let mut csv = p.index.to_string();
+    for (_, v) in &p.values {
+        let _ = write!(csv, ",{}", v.replace(',', ";"));
+    }
+    let _ = write!(csv, ",{}", p.seed);
+    let mut json = match &r {
+        Ok(r) => run_json(r),
+        Err(e) => serde_json::json!({"seed": p.seed, "end": "error", "error": e}),
+    };
+    json["index"] = p.index.into();
+    json["values"] = p
+        .values
+        .iter()
+        .map(|(k, val)| (k.clone(), serde_json::Value::String(val.clone())))
+        .collect::<serde_json::Map<_, _>>()
+        .into();
+    let json = serde_json::to_string_pretty(&json).unwrap_or_default();
+    let end = r.as_ref().map_or("error", |r| r.end.as_str()).to_string();
+    match r {
+        Ok(r) if r.end == End::Completed => {
+            let m = &r.metrics;
+            let opt = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
+            let _ = write!(
+                csv,
+                ",completed,{},{},{},{},{},{},{},{},{},{},{}",
+                m.ise.x,
+                m.ise.y,
+                opt(m.settling_s.x.map(|s| s.avg)),
+                opt(m.settling_s.y.map(|s| s.avg)),
+                m.overshoot_pct.x,
+                m.overshoot_pct.y,
+                m.steady_error_mm.x,
+                m.steady_error_mm.y,
+                m.stalls,
+                m.stalled_s,
+                m.panel_dropouts
+            );
+        }
+        Ok(r) => {
+            let _ = write!(csv, ",{}{}", r.end.as_str(), ",".repeat(METRICS.len()));
+        }
+        Err(e) => {
+            eprintln!("sweep: point {}: {e}", p.index);
+            let _ = write!(csv, ",error{}", ",".repeat(METRICS.len()));
+        }
+    }
+    Entry {
+        index: p.index,
+        end,
+        csv,
+        json,
+    }
+}
+
+/// A JSON array of already pretty-printed elements, laid out as `serde_json::to_string_pretty`
+/// lays out the array (the elements are kept as text so a resumed sweep prints the very bytes
+/// an uninterrupted one does).
+fn pretty_array(items: &[&str]) -> String {
+    if items.is_empty() {
+        return "[]".into();
+    }
+    let body: Vec<String> = items
+        .iter()
+        .map(|s| {
+            s.lines()
+                .map(|l| format!("  {l}"))
+                .collect::<Vec<_>>()
+                .join("\n")
+        })
+        .collect();
+    format!("[\n{}\n]", body.join(",\n"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    #[test]
+    fn pretty_array_is_serde_jsons_layout() {
+        let items = [
+            json!({"a": 1.5, "b": {"c": [1, 2], "d": null}}),
+            json!({"e": "x\ny", "f": []}),
+        ];
+        let texts: Vec<String> = items
+            .iter()
+            .map(|v| serde_json::to_string_pretty(v).unwrap())
+            .collect();
+        let refs: Vec<&str> = texts.iter().map(String::as_str).collect();
+        assert_eq!(
+            pretty_array(&refs),
+            serde_json::to_string_pretty(&items).unwrap()
+        );
+        assert_eq!(pretty_array(&[]), "[]");
+    }
 }

@@ -1,0 +1,198 @@
+//! The journal of a sweep: `DIR/<stem>.journal.jsonl`, one JSON line per finished run, appended
+//! as runs finish, so a sweep stopped by Ctrl-C, a kill or a batch system's time limit loses
+//! nothing. Each line carries the sweep's hash, the build that wrote it, the point's index,
+//! its table row and JSON, and a check over all of them: a line cut short by a kill fails its
+//! check and is run again. A journal of another sweep or another build is refused, not mixed
+//! in. The journal is removed once the table is written.
+
+use crate::Failure;
+use crate::output::write_atomically;
+use crate::sweep_manifest::sha256_hex;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::collections::BTreeSet;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// One finished point: what the table and `--json` show of it.
+#[derive(Clone, Debug, PartialEq, Eq, Deserialize, Serialize)]
+pub struct Entry {
+    pub index: usize,
+    /// How the run ended (`completed`, a plant end, or `error`).
+    pub end: String,
+    /// The table row, without its newline.
+    pub csv: String,
+    /// The run as pretty JSON (as `--json` prints it).
+    pub json: String,
+}
+
+#[derive(Deserialize, Serialize)]
+struct Line {
+    sweep: String,
+    build: String,
+    #[serde(flatten)]
+    entry: Entry,
+    check: String,
+}
+
+impl Line {
+    fn new(sweep: &str, build: &str, entry: Entry) -> Self {
+        let check = check(sweep, build, &entry);
+        Self {
+            sweep: sweep.into(),
+            build: build.into(),
+            entry,
+            check,
+        }
+    }
+}
+
+fn check(sweep: &str, build: &str, e: &Entry) -> String {
+    let text = format!(
+        "{sweep}\n{build}\n{}\n{}\n{}\n{}",
+        e.index, e.end, e.csv, e.json
+    );
+    sha256_hex(text.as_bytes())[..16].to_string()
+}
+
+/// Which build of ballplate is running: a hash of its own executable, so a journal written
+/// before a rebuild (other physics, other metrics) is not mixed with new rows.
+pub fn build_id() -> String {
+    std::env::current_exe()
+        .and_then(std::fs::read)
+        .map_or_else(|_| "unknown".into(), |b| sha256_hex(&b)[..16].to_string())
+}
+
+pub struct Journal {
+    path: PathBuf,
+    sweep: String,
+    build: String,
+    file: Mutex<Option<std::fs::File>>,
+}
+
+impl Journal {
+    /// Opens the journal at `path` for `sweep` (its hash) and returns it with the entries it
+    /// already holds for the points in `wanted`. Lines that fail their check (a run cut short)
+    /// are dropped with a message; a journal of another sweep or build is refused.
+    pub fn open(
+        path: &Path,
+        sweep: &str,
+        build: &str,
+        wanted: &BTreeSet<usize>,
+    ) -> Result<(Journal, BTreeMap<usize, Entry>), Failure> {
+        let journal = Journal {
+            path: path.to_path_buf(),
+            sweep: sweep.into(),
+            build: build.into(),
+            file: Mutex::new(None),
+        };
+        let bytes = match std::fs::read(path) {
+            Ok(b) => b,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                return Ok((journal, BTreeMap::new()));
+            }
+            Err(e) => {
+                return Err(Failure::input(format!(
+                    "{}: cannot read the journal: {e}",
+                    path.display()
+                )));
+            }
+        };
+        let text = String::from_utf8_lossy(&bytes);
+        let mut done = BTreeMap::new();
+        let mut dropped = 0;
+        // The piece after the last newline, if any, was being written when the run stopped.
+        let complete = text.rsplit_once('\n').map_or("", |(c, _)| c);
+        dropped += usize::from(!text.ends_with('\n') && !text.is_empty());
+        for raw in complete.lines() {
+            let Ok(line) = serde_json::from_str::<Line>(raw) else {
+                dropped += 1;
+                continue;
+            };
+            if line.check != check(&line.sweep, &line.build, &line.entry) {
+                dropped += 1;
+                continue;
+            }
+            if line.sweep != sweep {
+                return Err(Failure::input(format!(
+                    "{}: journal of another sweep (hash {}…, this sweep {}…): remove it or choose another --out",
+                    path.display(),
+                    &line.sweep[..12.min(line.sweep.len())],
+                    &sweep[..12.min(sweep.len())]
+                )));
+            }
+            if line.build != build {
+                return Err(Failure::input(format!(
+                    "{}: journal written by another build of ballplate: remove it to run the sweep again with this one",
+                    path.display()
+                )));
+            }
+            if wanted.contains(&line.entry.index) {
+                done.entry(line.entry.index).or_insert(line.entry);
+            } else {
+                dropped += 1;
+            }
+        }
+        if dropped > 0 {
+            eprintln!(
+                "sweep: {}: {dropped} incomplete line(s) dropped; those runs are done again",
+                path.display()
+            );
+            // Rewrite it with the good lines only, so appending starts on a fresh line.
+            let mut kept = String::new();
+            for e in done.values() {
+                kept.push_str(&journal.line(e.clone())?);
+            }
+            write_atomically(path, kept.as_bytes())?;
+        }
+        Ok((journal, done))
+    }
+
+    fn line(&self, entry: Entry) -> Result<String, Failure> {
+        let line = Line::new(&self.sweep, &self.build, entry);
+        let mut text = serde_json::to_string(&line).map_err(|e| Failure::other(e.to_string()))?;
+        text.push('\n');
+        Ok(text)
+    }
+
+    /// Appends one finished point in a single write.
+    pub fn append(&self, entry: &Entry) -> Result<(), Failure> {
+        let text = self.line(entry.clone())?;
+        let err = |e: std::io::Error| {
+            Failure::other(format!(
+                "{}: cannot write the journal: {e}",
+                self.path.display()
+            ))
+        };
+        let mut file = self
+            .file
+            .lock()
+            .map_err(|_| Failure::other("the journal's lock is poisoned"))?;
+        if file.is_none() {
+            *file = Some(
+                std::fs::OpenOptions::new()
+                    .create(true)
+                    .append(true)
+                    .open(&self.path)
+                    .map_err(err)?,
+            );
+        }
+        match file.as_mut() {
+            Some(f) => f.write_all(text.as_bytes()).map_err(err),
+            None => Ok(()),
+        }
+    }
+
+    /// Removes the journal once the table holds every row.
+    pub fn remove(self) -> Result<(), Failure> {
+        drop(self.file);
+        match std::fs::remove_file(&self.path) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(Failure::other(format!(
+                "{}: cannot remove the journal: {e}",
+                self.path.display()
+            ))),
+            _ => Ok(()),
+        }
+    }
+}
