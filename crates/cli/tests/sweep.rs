@@ -34,6 +34,20 @@ fn grid(dir: &Path, duration_s: f64, values: usize) -> PathBuf {
     )
 }
 
+/// A scratch folder with [`grid`] and its table, run uninterrupted and unsharded in `whole/`.
+fn grid_and_whole_table(name: &str, duration_s: f64, values: usize) -> (PathBuf, PathBuf, PathBuf) {
+    let dir = scratch(name);
+    let s = grid(&dir, duration_s, values);
+    let whole = dir.join("whole");
+    sweep_ok(&[
+        "sweep",
+        s.to_str().unwrap(),
+        "--out",
+        whole.to_str().unwrap(),
+    ]);
+    (dir, s, whole)
+}
+
 fn sweep_ok(args: &[&str]) -> std::process::Output {
     let out = ballplate(args);
     assert!(
@@ -76,11 +90,8 @@ fn one_and_two_jobs_write_the_same_table() {
 
 #[test]
 fn shards_run_as_separate_processes_merge_into_the_unsharded_table() {
-    let dir = scratch("sweep-shards");
-    let s = grid(&dir, 2.0, 5);
+    let (dir, s, whole) = grid_and_whole_table("sweep-shards", 2.0, 5);
     let s = s.to_str().unwrap();
-    let whole = dir.join("whole");
-    sweep_ok(&["sweep", s, "--out", whole.to_str().unwrap()]);
     // Three shards at once, each its own process and folder, as array tasks on a cluster.
     let children: Vec<_> = (0..3)
         .map(|i| {
@@ -148,7 +159,6 @@ fn merges_of_the_wrong_shards_are_refused() {
     // Shard 1 of another sweep (another grid value).
     let other = dir.join("other");
     std::fs::create_dir_all(&other).unwrap();
-    std::fs::copy(dir.join("base.toml"), other.join("base.toml")).unwrap();
     let o = grid(&other, 1.0, 3);
     let b1 = other.join("b1");
     sweep_ok(&[
@@ -181,18 +191,8 @@ fn merges_of_the_wrong_shards_are_refused() {
 
 #[test]
 fn a_sweep_killed_half_way_and_rerun_writes_the_uninterrupted_table() {
-    let dir = scratch("sweep-kill");
-    let s = grid(&dir, 20.0, 8);
+    let (dir, s, whole) = grid_and_whole_table("sweep-kill", 20.0, 8);
     let s_str = s.to_str().unwrap();
-    let whole = dir.join("whole");
-    sweep_ok(&[
-        "sweep",
-        s_str,
-        "--out",
-        whole.to_str().unwrap(),
-        "--jobs",
-        "2",
-    ]);
 
     let out = dir.join("out");
     let journal = out.join("sweep.journal.jsonl");
