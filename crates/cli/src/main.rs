@@ -12,6 +12,9 @@ mod rig_log_cmd;
 mod run_cmd;
 mod scene_cmd;
 mod sweep_cmd;
+mod sweep_journal;
+mod sweep_manifest;
+mod sweep_merge;
 
 use ballplate_lab::overrides::Override;
 use clap::{Parser, Subcommand};
@@ -125,6 +128,15 @@ enum Command {
         /// Stop after this many records (a serial device sends until it is unplugged).
         #[arg(long, value_name = "N")]
         records: Option<usize>,
+    },
+    /// Join the shard tables of one sweep (`sweep --shard I/N`, each with its manifest) into
+    /// the table an unsharded run writes.
+    SweepMerge {
+        /// Folders holding `sweep_I_of_N.csv` and `sweep_I_of_N.manifest.json`.
+        #[arg(required = true, value_name = "DIR")]
+        dirs: Vec<PathBuf>,
+        #[arg(long, value_name = "DIR", default_value = "out")]
+        out: PathBuf,
     },
     /// Fit one plant to a rig's observations (metric targets, recorded runs) and write it as a
     /// plant file with a report.
@@ -287,6 +299,7 @@ fn main() -> ExitCode {
         } => lab
             .overrides()
             .and_then(|o| sweep_cmd::run(&sweep, &out, jobs, shard, json, &o)),
+        Command::SweepMerge { dirs, out } => sweep_merge::run(&dirs, &out),
         Command::Calibrate {
             calibration,
             out,
