@@ -6,6 +6,7 @@
 pub use crate::per_axis::PerAxis;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
+use std::f64::consts::FRAC_PI_2;
 use std::fmt;
 
 /// All parameters of the plant.
@@ -180,10 +181,10 @@ pub struct ServoParams {
     pub us_per_degree: f64,
     /// Mechanical travel limits of the arm about its neutral [rad]. Default ±30°: the servo's
     /// 60° rotational range (§4.1), centred on the level-plate position.
-    #[schemars(extend("x-unit" = "rad", "minimum" = -1.5707963267948966, "maximum" = 1.5707963267948966))]
+    #[schemars(extend("x-unit" = "rad", "minimum" = -FRAC_PI_2, "maximum" = FRAC_PI_2))]
     pub travel_min_rad: f64,
     /// Upper travel limit [rad]. Default +30° (see `travel_min_rad`).
-    #[schemars(extend("x-unit" = "rad", "minimum" = -1.5707963267948966, "maximum" = 1.5707963267948966))]
+    #[schemars(extend("x-unit" = "rad", "minimum" = -FRAC_PI_2, "maximum" = FRAC_PI_2))]
     pub travel_max_rad: f64,
     /// Maximum arm speed [rad/s]. Default 60°/0.2 s = 5.236 rad/s (§4.1 and the HS-5485HB
     /// data sheet at 4.8 V, no load).
