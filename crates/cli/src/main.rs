@@ -7,6 +7,7 @@ mod design_cmd;
 mod output;
 mod paper;
 mod parallel;
+mod plot_cmd;
 mod replay_cmd;
 mod run_cmd;
 mod sweep_cmd;
@@ -69,6 +70,9 @@ enum Command {
         /// Parallel runs (default: the number of cores).
         #[arg(long)]
         jobs: Option<usize>,
+        /// Also draw each run as figNN_<name>.png beside its recording.
+        #[arg(long)]
+        plots: bool,
         #[command(flatten)]
         lab: LabArgs,
     },
@@ -92,6 +96,29 @@ enum Command {
         json: bool,
         #[command(flatten)]
         lab: LabArgs,
+    },
+    /// Draw run CSVs in the layout of the paper's figures (one column each), or one metric of
+    /// a sweep table against one grid key (`--x`) or two (`--x`, `--y`: a heat map).
+    Plot {
+        /// Run CSVs (`run --csv`, `replay`), or one sweep table with --x and --metric.
+        #[arg(required = true)]
+        csv: Vec<PathBuf>,
+        /// The picture, .png or .svg (default: the first CSV's name with .png).
+        #[arg(short = 'o', long = "out", value_name = "FILE")]
+        out: Option<PathBuf>,
+        /// Sweep tables: the grid key on the horizontal axis.
+        #[arg(long, value_name = "KEY")]
+        x: Option<String>,
+        /// Sweep tables: a second grid key, for a heat map.
+        #[arg(long, value_name = "KEY")]
+        y: Option<String>,
+        /// Sweep tables: the metric column (or `ise`, the sum of both axes, or `settled`, the
+        /// share of runs that settle on both axes).
+        #[arg(long, value_name = "NAME")]
+        metric: Option<String>,
+        /// Sweep tables: one line per seed instead of the mean ± standard deviation.
+        #[arg(long)]
+        per_seed: bool,
     },
     /// Fit one plant to a rig's observations (metric targets, recorded runs) and write it as a
     /// plant file with a report.
@@ -217,10 +244,11 @@ fn main() -> ExitCode {
             json,
             scenes,
             jobs,
+            plots,
             lab,
         } => lab
             .overrides()
-            .and_then(|o| replay_cmd::run(&out, json, scenes.as_deref(), jobs, &o)),
+            .and_then(|o| replay_cmd::run(&out, json, scenes.as_deref(), jobs, plots, &o)),
         Command::Check { scene, lab } => lab.overrides().and_then(|o| run_cmd::check(&scene, &o)),
         Command::Sweep {
             sweep,
@@ -232,6 +260,21 @@ fn main() -> ExitCode {
         } => lab
             .overrides()
             .and_then(|o| sweep_cmd::run(&sweep, &out, jobs, shard, json, &o)),
+        Command::Plot {
+            csv,
+            out,
+            x,
+            y,
+            metric,
+            per_seed,
+        } => plot_cmd::run(&plot_cmd::PlotArgs {
+            csv,
+            out,
+            x,
+            y,
+            metric,
+            per_seed,
+        }),
         Command::Calibrate {
             calibration,
             out,

@@ -19,6 +19,7 @@ pub fn run(
     json: bool,
     scenes_dir: Option<&Path>,
     jobs: Option<usize>,
+    plots: bool,
     overrides: &[Override],
 ) -> Result<(), Failure> {
     if let Some(o) = overrides
@@ -37,7 +38,7 @@ pub fn run(
         ))
     })?;
     let results = parallel::map(&scenes, jobs, "scenes", |(stem, scene)| {
-        run_one(stem, scene, out)
+        run_one(stem, scene, out, plots)
     });
     let mut runs = Vec::new();
     for r in results {
@@ -131,11 +132,16 @@ fn scores(runs: &[RunResult], verdicts: &[Verdict]) -> Scores {
     }
 }
 
-fn run_one(stem: &str, scene: &Scene, out: &Path) -> Result<RunResult, Failure> {
+fn run_one(stem: &str, scene: &Scene, out: &Path, plots: bool) -> Result<RunResult, Failure> {
     let r = ballplate_lab::run(scene, None).map_err(|e| Failure::input(format!("{stem}: {e}")))?;
     let rrd = out.join(format!("{stem}.rrd"));
     let csv = out.join(format!("{stem}.csv"));
     write_outputs(scene, &r, Some(&rrd), Some(&csv))?;
+    if plots {
+        // Drawn from the CSV just written: the picture shows exactly what the table holds.
+        ballplate_plot::plot_runs(&[&csv], &out.join(format!("{stem}.png")))
+            .map_err(|e| Failure::other(e.to_string()))?;
+    }
     Ok(r)
 }
 
