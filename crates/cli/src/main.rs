@@ -49,6 +49,11 @@ enum Command {
         rrd: Option<PathBuf>,
         #[arg(long, value_name = "FILE")]
         csv: Option<PathBuf>,
+        /// What the recording holds: `control` (the 20 Hz series) or `physics` (also the ball
+        /// pose, contact force and raw panel samples of every physics step, under `physics/`
+        /// on a second timeline `physics_step`). The CSV stays one row per control period.
+        #[arg(long, value_name = "RATE", default_value = "control", value_parser = ["control", "physics"])]
+        rate: String,
         #[arg(long)]
         seed: Option<u64>,
         #[arg(long)]
@@ -233,11 +238,17 @@ fn main() -> ExitCode {
             lab,
             rrd,
             csv,
+            rate,
             seed,
             json,
             pil,
         } => lab.overrides().and_then(|o| {
-            run_cmd::run(&scene, &o, rrd.as_deref(), csv.as_deref(), seed, json, pil)
+            let outputs = run_cmd::Outputs {
+                rrd: rrd.as_deref(),
+                csv: csv.as_deref(),
+                physics_rate: rate == "physics",
+            };
+            run_cmd::run(&scene, &o, &outputs, seed, json, pil)
         }),
         Command::Replay {
             out,

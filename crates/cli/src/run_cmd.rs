@@ -1,10 +1,10 @@
 //! `ballplate run <scene.toml> [--set KEY=VALUE]... [--rrd FILE] [--csv FILE] [--seed N]
-//! [--json] [--pil]` and `ballplate check <scene.toml> [--set KEY=VALUE]...`.
+//! [--rate control|physics] [--json] [--pil]` and `ballplate check <scene.toml> [--set KEY=VALUE]...`.
 
 use crate::Failure;
 use ballplate_lab::overrides::{Override, load_scene};
-use ballplate_lab::{Backend, RunResult, Scene};
-use ballplate_record::{Geometry, RunMeta, write_csv, write_rrd};
+use ballplate_lab::{Backend, RunOptions, RunResult, Scene};
+use ballplate_record::{Geometry, RunMeta, write_csv, write_rrd_with_steps};
 use serde_json::{Value, json};
 use std::path::Path;
 
@@ -22,25 +22,34 @@ pub fn check(path: &Path, overrides: &[Override]) -> Result<(), Failure> {
     Ok(())
 }
 
+/// What `run` writes: the recording (at the control or the physics rate) and the table.
+pub struct Outputs<'a> {
+    pub rrd: Option<&'a Path>,
+    pub csv: Option<&'a Path>,
+    pub physics_rate: bool,
+}
+
 pub fn run(
     path: &Path,
     overrides: &[Override],
-    rrd: Option<&Path>,
-    csv: Option<&Path>,
+    outputs: &Outputs<'_>,
     seed: Option<u64>,
     json: bool,
     pil: bool,
 ) -> Result<(), Failure> {
     let scene = load_scene(path, overrides).map_err(|e| Failure::input(e.0))?;
+    let options = RunOptions {
+        physics_rate: outputs.physics_rate,
+    };
     let result = if pil {
         let elf = ballplate_lab::pil::default_elf();
-        ballplate_lab::run_on(&scene, seed, Backend::Pil { elf: &elf })
+        ballplate_lab::run_with(&scene, seed, Backend::Pil { elf: &elf }, options)
             .map_err(|e| Failure::other(format!("{} --pil: {e}", path.display())))?
     } else {
-        ballplate_lab::run(&scene, seed)
+        ballplate_lab::run_with(&scene, seed, Backend::Sil, options)
             .map_err(|e| Failure::input(format!("{}: {e}", path.display())))?
     };
-    write_outputs(&scene, &result, rrd, csv)?;
+    write_outputs(&scene, &result, outputs.rrd, outputs.csv)?;
     if json {
         println!(
             "{}",
@@ -67,7 +76,8 @@ pub fn write_outputs(
             scene_toml: scene.to_toml().map_err(|e| Failure::other(e.0))?,
             geometry: geometry(scene),
         };
-        write_rrd(p, &meta, &result.trace).map_err(|e| Failure::other(e.to_string()))?;
+        write_rrd_with_steps(p, &meta, &result.trace, &result.steps)
+            .map_err(|e| Failure::other(e.to_string()))?;
     }
     if let Some(p) = csv {
         write_csv(p, &result.trace).map_err(|e| Failure::other(e.to_string()))?;

@@ -15,5 +15,5 @@ pub mod sweep;
 pub mod trace;
 pub mod verdict;
 
-pub use runner::{Backend, End, RunResult, run, run_on};
+pub use runner::{Backend, End, RunOptions, RunResult, run, run_on, run_with};
 pub use scene::{Scene, SceneError};

@@ -10,7 +10,7 @@ use crate::scene::Scene;
 use crate::trace::TraceRow;
 use ballplate_control::filters::no_touch_hold::is_touch;
 use ballplate_control::{ControlLoop, TickOutput};
-use ballplate_twin::{Plant, RunEnd};
+use ballplate_twin::{Plant, RunEnd, StepSample};
 use std::path::Path;
 use std::time::Instant;
 
@@ -42,6 +42,15 @@ pub struct RunResult {
     pub metrics: Metrics,
     pub physics_steps: u64,
     pub wall_s: f64,
+    /// Every physics step, when the run was asked to record at the physics rate (else empty).
+    pub steps: Vec<StepSample>,
+}
+
+/// What a run keeps besides its 20 Hz trace.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RunOptions {
+    /// Keep a [`StepSample`] of every physics step (high-rate recording).
+    pub physics_rate: bool,
 }
 
 /// Where the controller runs.
@@ -84,6 +93,16 @@ pub fn run(scene: &Scene, seed: Option<u64>) -> Result<RunResult, String> {
 
 /// Runs a scene with the controller on `backend`.
 pub fn run_on(scene: &Scene, seed: Option<u64>, backend: Backend) -> Result<RunResult, String> {
+    run_with(scene, seed, backend, RunOptions::default())
+}
+
+/// Runs a scene with the controller on `backend`, keeping what `options` ask for.
+pub fn run_with(
+    scene: &Scene,
+    seed: Option<u64>,
+    backend: Backend,
+    options: RunOptions,
+) -> Result<RunResult, String> {
     let started = Instant::now();
     let seed = seed.unwrap_or(scene.seed);
     let ScenePlan {
@@ -97,7 +116,19 @@ pub fn run_on(scene: &Scene, seed: Option<u64>, backend: Backend) -> Result<RunR
         scene.initial.ball_mm[0] * 1e-3,
         scene.initial.ball_mm[1] * 1e-3,
     ];
+    let used = scene.filters.samples_per_period.unwrap_or(steps_per_period);
+    if used > steps_per_period {
+        return Err(format!(
+            "filters.samples_per_period = {used}: a period has only {steps_per_period} panel samples"
+        ));
+    }
     let mut plant = Plant::new(&scene.plant, start, seed).map_err(|e| e.to_string())?;
+    if scene.initial.drop_mm > 0.0 {
+        plant.place_ball_above(start, scene.initial.drop_mm * 1e-3);
+    }
+    if options.physics_rate {
+        plant.record_steps();
+    }
     let mut control = match backend {
         Backend::Sil => Controller::Sil(Box::new(ControlLoop::new(loop_config))),
         Backend::Pil { elf } => Controller::Pil(PilLoop::start(elf, &loop_config)?),
@@ -115,7 +146,12 @@ pub fn run_on(scene: &Scene, seed: Option<u64>, backend: Backend) -> Result<RunR
         if let Some(u) = open_loop.as_ref().map(|s| s.at(t)) {
             control.set_manual_input(u)?;
         }
-        let raw: &[[f32; 2]] = if have_samples { &samples } else { &[] };
+        // The last `used` samples of the period: the panel is read that many times.
+        let raw: &[[f32; 2]] = if have_samples {
+            &samples[steps_per_period - used..]
+        } else {
+            &[]
+        };
         let out = control.tick(raw, [setpoint[0] as f32, setpoint[1] as f32])?;
         let truth = plant.truth();
         let cal = loop_config.calibration;
@@ -178,6 +214,7 @@ pub fn run_on(scene: &Scene, seed: Option<u64>, backend: Backend) -> Result<RunR
         trace,
         metrics,
         physics_steps: plant.physics_steps(),
+        steps: plant.take_step_log(),
         wall_s: started.elapsed().as_secs_f64(),
     })
 }

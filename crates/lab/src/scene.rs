@@ -89,6 +89,10 @@ pub struct InitialSpec {
     /// Where the ball starts, at rest, mm from the panel centre.
     #[serde(default)]
     pub ball_mm: [f64; 2],
+    /// Height of the ball's lowest point above the plate at the start, mm: 0 = resting on it,
+    /// more = dropped from there at t = 0 (bouncing studies). At most 500 mm.
+    #[serde(default)]
+    pub drop_mm: f64,
 }
 
 /// The §4.1 sample filters.
@@ -99,6 +103,9 @@ pub struct FilterSpec {
     pub averaging: String,
     pub jump_threshold_mm: f64,
     pub reacquire_after: u16,
+    /// Panel samples per period the filters get, the last n of the period (`None`: every
+    /// physics step's, 50 at 1 ms and 20 Hz as in the paper).
+    pub samples_per_period: Option<usize>,
 }
 
 impl Default for FilterSpec {
@@ -108,6 +115,7 @@ impl Default for FilterSpec {
             averaging: "mean".into(),
             jump_threshold_mm: f64::from(f.jump_threshold_m) * 1e3,
             reacquire_after: f.reacquire_after,
+            samples_per_period: None,
         }
     }
 }
@@ -283,6 +291,15 @@ impl Scene {
                     half[n], self.initial.ball_mm[n]
                 ));
             }
+        }
+        if !(self.initial.drop_mm.is_finite() && (0.0..=500.0).contains(&self.initial.drop_mm)) {
+            return Err(format!(
+                "initial.drop_mm must be between 0 and 500 mm, got {}",
+                self.initial.drop_mm
+            ));
+        }
+        if self.filters.samples_per_period == Some(0) {
+            return Err("filters.samples_per_period must be at least 1".into());
         }
         match self.filters.averaging.as_str() {
             "mean" | "median" => {}

@@ -9,6 +9,7 @@ mod atomic;
 pub mod csv;
 mod error;
 pub mod geometry;
+pub mod high_rate;
 pub mod readback;
 pub mod rrd;
 
@@ -16,5 +17,6 @@ pub use atomic::partial_path;
 pub use csv::{CSV_HEADER, write_csv};
 pub use error::RecordError;
 pub use geometry::{Geometry, RunMeta};
+pub use high_rate::{PHYSICS_STEP, read_rrd_scalars};
 pub use readback::{EntitySummary, RrdSummary, read_rrd_summary};
-pub use rrd::{APPLICATION_ID, SIM_TIME, write_rrd};
+pub use rrd::{APPLICATION_ID, SIM_TIME, write_rrd, write_rrd_with_steps};

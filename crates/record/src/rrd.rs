@@ -23,6 +23,7 @@
 use std::path::Path;
 
 use ballplate_lab::trace::TraceRow;
+use ballplate_twin::StepSample;
 use rerun::blueprint::{Blueprint, Horizontal, Spatial3DView, TimeSeriesView, Vertical};
 use rerun::components::{FillMode, InterpolationMode, MarkerShape, Text};
 use rerun::{
@@ -49,18 +50,28 @@ const MARKER_LIFT_M: f64 = 0.001;
 /// Writes the run as a `.rrd` recording with a blueprint to `path` (through `<path>.partial`,
 /// renamed when complete).
 pub fn write_rrd(path: &Path, meta: &RunMeta, rows: &[TraceRow]) -> Result<(), RecordError> {
+    write_rrd_with_steps(path, meta, rows, &[])
+}
+
+/// [`write_rrd`] with every physics step of the run besides (`crate::high_rate`).
+pub fn write_rrd_with_steps(
+    path: &Path,
+    meta: &RunMeta,
+    rows: &[TraceRow],
+    steps: &[StepSample],
+) -> Result<(), RecordError> {
     if let Some((i, r)) = rows.iter().enumerate().find(|(_, r)| !r.t.is_finite()) {
         return Err(RecordError::write_rrd(
             path,
             format!("trace row {i} has the non-finite time {}", r.t),
         ));
     }
-    let bytes = encode(meta, rows).map_err(|e| RecordError::write_rrd(path, e))?;
+    let bytes = encode(meta, rows, steps).map_err(|e| RecordError::write_rrd(path, e))?;
     write_atomically(path, &bytes).map_err(|e| RecordError::write_rrd(path, e))
 }
 
 /// The recording's bytes, as Rerun encodes them.
-fn encode(meta: &RunMeta, rows: &[TraceRow]) -> Result<Vec<u8>, String> {
+fn encode(meta: &RunMeta, rows: &[TraceRow], steps: &[StepSample]) -> Result<Vec<u8>, String> {
     let (rec, storage) = RecordingStreamBuilder::new(APPLICATION_ID)
         // The caller asked for a file: the RERUN=off environment switch must not drop it.
         .enabled(true)
@@ -68,7 +79,9 @@ fn encode(meta: &RunMeta, rows: &[TraceRow]) -> Result<Vec<u8>, String> {
         .with_blueprint(blueprint())
         .memory()
         .map_err(|e| format!("cannot start the recording: {e}"))?;
-    log_run(&rec, meta, rows).map_err(|e| format!("cannot log the run: {e}"))?;
+    log_run(&rec, meta, rows)
+        .and_then(|()| crate::high_rate::log_steps(&rec, steps))
+        .map_err(|e| format!("cannot log the run: {e}"))?;
     rec.flush_blocking()
         .map_err(|e| format!("cannot flush the recording: {e}"))?;
     storage

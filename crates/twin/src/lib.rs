@@ -5,7 +5,7 @@
 //! The interface is plain data: timer compare values in, raw ADC counts out, plus ground
 //! truth for recording. One concept per module:
 //! [`params`], [`per_axis`], [`linkage`], [`servo`], [`pwm`], [`panel`], [`rolling_resistance`], [`scene`],
-//! [`plant`], [`outcome`].
+//! [`plant`], [`outcome`], [`step_log`].
 
 pub mod linkage;
 pub mod outcome;
@@ -17,6 +17,7 @@ pub mod pwm;
 pub mod rolling_resistance;
 pub mod scene;
 pub mod servo;
+pub mod step_log;
 
 pub use outcome::{PeriodReport, RunEnd, Truth};
 pub use params::{
@@ -27,3 +28,4 @@ pub use per_axis::PerAxis;
 pub use plant::Plant;
 /// Rapier, re-exported so tests and benchmarks use the very same version.
 pub use rapier3d;
+pub use step_log::StepSample;

@@ -15,6 +15,7 @@ use crate::pwm::Pwm;
 use crate::rolling_resistance::{self, RollingState};
 use crate::scene::{self, Scene, from_vec};
 use crate::servo::Servo;
+use crate::step_log::StepSample;
 use rapier3d::dynamics::IntegrationParameters;
 use rapier3d::math::glamx::{DQuat, DVec3};
 
@@ -35,6 +36,8 @@ pub struct Plant {
     contact: bool,
     steps: u64,
     end: Option<RunEnd>,
+    /// Every physics step since [`Plant::record_steps`], when asked for.
+    step_log: Option<Vec<StepSample>>,
 }
 
 impl Plant {
@@ -90,6 +93,7 @@ impl Plant {
             contact: false,
             steps: 0,
             end: None,
+            step_log: None,
             params: params.clone(),
         };
         plant.rest_on_plate();
@@ -178,6 +182,19 @@ impl Plant {
         // No slip at the contact point −r n: v + ω × (−r n) = 0, so ω = n × v / r.
         self.scene
             .set_ball_velocity(v + plate_vel, n.cross(v) / self.radius + self.plate_angvel);
+    }
+
+    /// Keeps a [`StepSample`] of every physics step from now on (high-rate recording).
+    pub fn record_steps(&mut self) {
+        self.step_log.get_or_insert_with(Vec::new);
+    }
+
+    /// The steps kept since the last call (empty unless [`Plant::record_steps`] was called).
+    pub fn take_step_log(&mut self) -> Vec<StepSample> {
+        self.step_log
+            .as_mut()
+            .map(std::mem::take)
+            .unwrap_or_default()
     }
 
     /// Ground truth now.
@@ -334,6 +351,20 @@ impl Plant {
             normal_force: self.normal_force,
             speed,
         });
+        if let Some(log) = &mut self.step_log {
+            let local = self.plate_rot.inverse() * DVec3::from_array(truth.ball_world);
+            log.push(StepSample {
+                t: truth.t,
+                ball_world: truth.ball_world,
+                ball_rotation: truth.ball_rotation,
+                ball_plate_pos: truth.ball_plate_pos,
+                height_m: local.z - self.radius,
+                normal_force: self.normal_force,
+                contact: self.contact,
+                raw: reading.0,
+                reading: reading.1,
+            });
+        }
 
         if self.pwm.advance_to(self.time(), 0.5 * dt) {
             for (axis, servo) in self.servos.iter_mut().enumerate() {
