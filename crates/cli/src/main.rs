@@ -124,6 +124,10 @@ enum Command {
         /// Sweep tables: one line per seed instead of the mean ± standard deviation.
         #[arg(long)]
         per_seed: bool,
+        /// A recording (.rrd) instead: draw these scalar entities against time, one panel
+        /// each (e.g. `physics/ball/height_mm` of `run --rate physics`); repeatable.
+        #[arg(long, value_name = "PATH")]
+        entity: Vec<String>,
     },
     /// Fit one plant to a rig's observations (metric targets, recorded runs) and write it as a
     /// plant file with a report.
@@ -278,6 +282,7 @@ fn main() -> ExitCode {
             y,
             metric,
             per_seed,
+            entity,
         } => plot_cmd::run(&plot_cmd::PlotArgs {
             csv,
             out,
@@ -285,6 +290,7 @@ fn main() -> ExitCode {
             y,
             metric,
             per_seed,
+            entity,
         }),
         Command::Calibrate {
             calibration,

@@ -245,3 +245,50 @@ fn bad_plot_input_exits_2_with_one_line() {
         assert!(!png.exists(), "{args:?} left a picture");
     }
 }
+
+#[test]
+fn a_recording_at_the_physics_rate_plots_its_high_rate_series() {
+    let d = scratch("plot-rrd");
+    let scene = "scenes/studies/drop_level.toml";
+    let fast = d.join("fast.rrd");
+    let slow = d.join("slow.rrd");
+    for (rrd, rate) in [(&fast, "physics"), (&slow, "control")] {
+        let out = ballplate(&[
+            "run",
+            scene,
+            "--set",
+            "duration_s=0.2",
+            "--rrd",
+            arg(rrd),
+            "--rate",
+            rate,
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let svg = d.join("h.svg");
+    let entity = "physics/ball/height_mm";
+    let out = ballplate(&["plot", arg(&fast), "--entity", entity, "-o", arg(&svg)]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // One polyline of 200 points (0.2 s at 1 ms) for the series.
+    let text = std::fs::read_to_string(&svg).unwrap();
+    let longest = text
+        .split("points=\"")
+        .skip(1)
+        .map(|p| p[..p.find('"').unwrap()].split_whitespace().count())
+        .max()
+        .unwrap();
+    assert!(longest >= 150, "the series has only {longest} points");
+    // The 20 Hz recording has no high-rate series: bad input, naming the way to get one.
+    let png = d.join("h.png");
+    let out = ballplate(&["plot", arg(&slow), "--entity", entity, "-o", arg(&png)]);
+    assert_bad_input(&out, &["slow.rrd", entity, "--rate physics"]);
+    assert!(!png.exists());
+}

@@ -6,6 +6,8 @@
 //!   column per run.
 //! - [`plot_sweep`]: a sweep table (`ballplate sweep`'s `sweep.csv`) as one metric against one
 //!   grid key (mean ± spread over seeds, or one line per seed) or against two (a heat map).
+//! - [`plot_series`]: scalar series against time, one panel each (the high-rate series of a
+//!   recording, read by the caller).
 //!
 //! Text is drawn with the DejaVu Sans font compiled into this crate (`fonts/`, Bitstream Vera
 //! licence), so plots come out the same on a machine without system fonts. No other crate of
@@ -14,10 +16,12 @@
 mod font;
 mod output;
 mod run_plot;
+mod series_plot;
 mod sweep_plot;
 mod table;
 
 pub use run_plot::plot_runs;
+pub use series_plot::{Series, plot_series};
 pub use sweep_plot::{SweepPlot, plot_sweep};
 
 /// A plot that could not be drawn, in one line naming the file and what was expected. Every
