@@ -51,3 +51,21 @@ fn no_stall_without_rolling_resistance_and_stall_time_grows_with_it() {
         last = s;
     }
 }
+
+#[test]
+fn every_study_sweep_expands_to_valid_scenes() {
+    // A typo'd key or a value out of bounds in any study's grid fails here, before anyone
+    // waits for the sweep.
+    let dir = ballplate_tests::repo_path("scenes/studies/sweeps");
+    let mut n = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            let points = ballplate_lab::sweep::load(&path, (0, 1), &[])
+                .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.0));
+            assert!(points.len() >= 6, "{}: {} points", path.display(), points.len());
+            n += 1;
+        }
+    }
+    assert!(n >= 9, "only {n} study sweeps found");
+}
