@@ -63,7 +63,12 @@ fn every_study_sweep_expands_to_valid_scenes() {
         if path.extension().is_some_and(|e| e == "toml") {
             let points = ballplate_lab::sweep::load(&path, (0, 1), &[])
                 .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.0));
-            assert!(points.len() >= 6, "{}: {} points", path.display(), points.len());
+            assert!(
+                points.len() >= 6,
+                "{}: {} points",
+                path.display(),
+                points.len()
+            );
             n += 1;
         }
     }

@@ -96,7 +96,9 @@ fn segments(t: &[f64], v: &[f64]) -> Vec<Vec<(f64, f64)>> {
     let mut out = vec![Vec::new()];
     for (&t, &v) in t.iter().zip(v) {
         if v.is_finite() {
-            out.last_mut().map(|s| s.push((t, v)));
+            if let Some(s) = out.last_mut() {
+                s.push((t, v));
+            }
         } else if out.last().is_some_and(|s| !s.is_empty()) {
             out.push(Vec::new());
         }

@@ -34,6 +34,9 @@ pub const PHYSICS_STEP: &str = "physics_step";
 
 const MM: f64 = 1000.0;
 
+/// One scalar of a step.
+type StepValue = fn(&StepSample) -> f64;
+
 /// Logs every step of `steps` (nothing when empty).
 pub fn log_steps(rec: &RecordingStream, steps: &[StepSample]) -> RecordingStreamResult<()> {
     if steps.is_empty() {
@@ -58,21 +61,15 @@ pub fn log_steps(rec: &RecordingStream, steps: &[StepSample]) -> RecordingStream
             )
             .columns_of_unit_batches()?,
     )?;
-    let series: [(&str, Box<dyn Fn(&StepSample) -> f64>); 8] = [
-        ("physics/ball/height_mm", Box::new(|s| s.height_m * MM)),
-        ("physics/ball/x_mm", Box::new(|s| s.ball_plate_pos[0] * MM)),
-        ("physics/ball/y_mm", Box::new(|s| s.ball_plate_pos[1] * MM)),
-        ("physics/normal_force", Box::new(|s| s.normal_force)),
-        (
-            "physics/contact",
-            Box::new(|s| f64::from(u8::from(s.contact))),
-        ),
-        ("physics/panel/x_counts", Box::new(|s| counts(s, 0))),
-        ("physics/panel/y_counts", Box::new(|s| counts(s, 1))),
-        (
-            "physics/panel/reading",
-            Box::new(|s| reading_code(s.reading)),
-        ),
+    let series: [(&str, StepValue); 8] = [
+        ("physics/ball/height_mm", |s| s.height_m * MM),
+        ("physics/ball/x_mm", |s| s.ball_plate_pos[0] * MM),
+        ("physics/ball/y_mm", |s| s.ball_plate_pos[1] * MM),
+        ("physics/normal_force", |s| s.normal_force),
+        ("physics/contact", |s| f64::from(u8::from(s.contact))),
+        ("physics/panel/x_counts", |s| counts(s, 0)),
+        ("physics/panel/y_counts", |s| counts(s, 1)),
+        ("physics/panel/reading", |s| reading_code(s.reading)),
     ];
     for (path, value) in &series {
         let values: Vec<f64> = steps.iter().map(value).collect();
