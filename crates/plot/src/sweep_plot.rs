@@ -144,7 +144,7 @@ pub fn plot_sweep(p: &SweepPlot<'_>) -> Result<(), PlotError> {
                 .map(|(r, s)| {
                     let mut parts: Vec<String> = others
                         .iter()
-                        .map(|&c| format!("{}={}", short(&table.header[c]), r[c]))
+                        .map(|&c| format!("{}={}", short(&table.header[c]), r[c].trim_matches('"')))
                         .collect();
                     if p.per_seed {
                         parts.push(format!("seed {s}"));
@@ -278,7 +278,8 @@ fn tick_label(a: &Axis, v: f64) -> String {
     }
     let i = v.round();
     if (v - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < a.labels.len() {
-        a.labels[i as usize].clone()
+        // A string grid value is written as TOML, in quotes: the name alone reads better.
+        a.labels[i as usize].trim_matches('"').to_owned()
     } else {
         String::new()
     }
