@@ -292,3 +292,25 @@ fn a_recording_at_the_physics_rate_plots_its_high_rate_series() {
     assert_bad_input(&out, &["slow.rrd", entity, "--rate physics"]);
     assert!(!png.exists());
 }
+
+#[test]
+fn replay_plots_writes_a_picture_beside_each_recording() {
+    let d = scratch("replay-plots");
+    let out = ballplate(&["replay", "--out", arg(&d), "--plots", "--jobs", "2"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let mut n = 0;
+    for entry in std::fs::read_dir(&d).unwrap() {
+        let rrd = entry.unwrap().path();
+        if rrd.extension().is_some_and(|e| e == "rrd") {
+            let png = rrd.with_extension("png");
+            let bytes = std::fs::read(&png).unwrap_or_else(|_| panic!("no {}", png.display()));
+            assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{}", png.display());
+            n += 1;
+        }
+    }
+    assert_eq!(n, 9, "nine figures");
+}
