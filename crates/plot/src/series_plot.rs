@@ -33,6 +33,26 @@ pub fn plot_series(title: &str, series: &[Series], out: &Path) -> Result<(), Plo
     )
 }
 
+/// The points split where a sample is missing (a time step more than 1.5 × the shortest),
+/// so a gap in a recording (no panel touch) stays a gap instead of a straight line.
+fn runs(points: &[(f64, f64)]) -> Vec<&[(f64, f64)]> {
+    let step = points
+        .windows(2)
+        .map(|w| w[1].0 - w[0].0)
+        .filter(|d| *d > 0.0)
+        .fold(f64::INFINITY, f64::min);
+    let mut out = Vec::new();
+    let mut start = 0;
+    for i in 1..points.len() {
+        if points[i].0 - points[i - 1].0 > 1.5 * step {
+            out.push(&points[start..i]);
+            start = i;
+        }
+    }
+    out.push(&points[start..]);
+    out
+}
+
 fn draw<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     title: &str,
@@ -75,12 +95,27 @@ fn draw<DB: DrawingBackend>(
             .axis_desc_style((FAMILY, 13))
             .draw()
             .map_err(e)?;
-        chart
-            .draw_series(LineSeries::new(
-                s.points.iter().copied(),
-                RGBColor(31, 119, 180).stroke_width(1),
-            ))
-            .map_err(e)?;
+        for run in runs(&s.points) {
+            chart
+                .draw_series(LineSeries::new(
+                    run.iter().copied(),
+                    RGBColor(31, 119, 180).stroke_width(1),
+                ))
+                .map_err(e)?;
+        }
     }
     root.present().map_err(e)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_missing_sample_splits_the_line() {
+        let p = [(0.0, 1.0), (0.001, 1.0), (0.004, 2.0), (0.005, 2.0)];
+        let r = runs(&p);
+        assert_eq!(r.len(), 2);
+        assert_eq!(r[0].len(), 2);
+    }
 }
