@@ -7,6 +7,7 @@ mod design_cmd;
 mod output;
 mod paper;
 mod parallel;
+mod plot_cmd;
 mod replay_cmd;
 mod rig_log_cmd;
 mod run_cmd;
@@ -53,6 +54,11 @@ enum Command {
         rrd: Option<PathBuf>,
         #[arg(long, value_name = "FILE")]
         csv: Option<PathBuf>,
+        /// What the recording holds: `control` (the 20 Hz series) or `physics` (also the ball
+        /// pose, contact force and raw panel samples of every physics step, under `physics/`
+        /// on a second timeline `physics_step`). The CSV stays one row per control period.
+        #[arg(long, value_name = "RATE", default_value = "control", value_parser = ["control", "physics"])]
+        rate: String,
         #[arg(long)]
         seed: Option<u64>,
         #[arg(long)]
@@ -74,6 +80,9 @@ enum Command {
         /// Parallel runs (default: the number of cores).
         #[arg(long)]
         jobs: Option<usize>,
+        /// Also draw each run as figNN_<name>.png beside its recording.
+        #[arg(long)]
+        plots: bool,
         #[command(flatten)]
         lab: LabArgs,
     },
@@ -137,6 +146,33 @@ enum Command {
         dirs: Vec<PathBuf>,
         #[arg(long, value_name = "DIR", default_value = "out")]
         out: PathBuf,
+    },
+    /// Draw run CSVs in the layout of the paper's figures (one column each), or one metric of
+    /// a sweep table against one grid key (`--x`) or two (`--x`, `--y`: a heat map).
+    Plot {
+        /// Run CSVs (`run --csv`, `replay`), or one sweep table with --x and --metric.
+        #[arg(required = true)]
+        csv: Vec<PathBuf>,
+        /// The picture, .png or .svg (default: the first CSV's name with .png).
+        #[arg(short = 'o', long = "out", value_name = "FILE")]
+        out: Option<PathBuf>,
+        /// Sweep tables: the grid key on the horizontal axis.
+        #[arg(long, value_name = "KEY")]
+        x: Option<String>,
+        /// Sweep tables: a second grid key, for a heat map.
+        #[arg(long, value_name = "KEY")]
+        y: Option<String>,
+        /// Sweep tables: the metric column (or `ise`, the sum of both axes, or `settled`, the
+        /// share of runs that settle on both axes).
+        #[arg(long, value_name = "NAME")]
+        metric: Option<String>,
+        /// Sweep tables: one line per seed instead of the mean ± standard deviation.
+        #[arg(long)]
+        per_seed: bool,
+        /// A recording (.rrd) instead: draw these scalar entities against time, one panel
+        /// each (e.g. `physics/ball/height_mm` of `run --rate physics`); repeatable.
+        #[arg(long, value_name = "PATH")]
+        entity: Vec<String>,
     },
     /// Fit one plant to a rig's observations (metric targets, recorded runs) and write it as a
     /// plant file with a report.
@@ -251,21 +287,28 @@ fn main() -> ExitCode {
             lab,
             rrd,
             csv,
+            rate,
             seed,
             json,
             pil,
         } => lab.overrides().and_then(|o| {
-            run_cmd::run(&scene, &o, rrd.as_deref(), csv.as_deref(), seed, json, pil)
+            let outputs = run_cmd::Outputs {
+                rrd: rrd.as_deref(),
+                csv: csv.as_deref(),
+                physics_rate: rate == "physics",
+            };
+            run_cmd::run(&scene, &o, &outputs, seed, json, pil)
         }),
         Command::Replay {
             out,
             json,
             scenes,
             jobs,
+            plots,
             lab,
         } => lab
             .overrides()
-            .and_then(|o| replay_cmd::run(&out, json, scenes.as_deref(), jobs, &o)),
+            .and_then(|o| replay_cmd::run(&out, json, scenes.as_deref(), jobs, plots, &o)),
         Command::RigLog {
             source,
             csv,
@@ -300,6 +343,23 @@ fn main() -> ExitCode {
             .overrides()
             .and_then(|o| sweep_cmd::run(&sweep, &out, jobs, shard, json, &o)),
         Command::SweepMerge { dirs, out } => sweep_merge::run(&dirs, &out),
+        Command::Plot {
+            csv,
+            out,
+            x,
+            y,
+            metric,
+            per_seed,
+            entity,
+        } => plot_cmd::run(&plot_cmd::PlotArgs {
+            csv,
+            out,
+            x,
+            y,
+            metric,
+            per_seed,
+            entity,
+        }),
         Command::Calibrate {
             calibration,
             out,

@@ -143,6 +143,11 @@ pub struct InitialSpec {
     #[serde(default)]
     #[schemars(extend("x-unit" = "mm"))]
     pub ball_mm: [f64; 2],
+    /// Height of the ball's lowest point above the plate at the start, mm: 0 = resting on it,
+    /// more = dropped from there at t = 0 (bouncing studies). At most 500 mm. Default 0.
+    #[serde(default)]
+    #[schemars(extend("x-unit" = "mm", "minimum" = 0, "maximum" = 500))]
+    pub drop_mm: f64,
 }
 
 /// The §4.1 sample filters.
@@ -161,6 +166,11 @@ pub struct FilterSpec {
     /// really moved). Default 25: chosen, half a period.
     #[schemars(extend("x-unit" = "sample"))]
     pub reacquire_after: u16,
+    /// Panel samples per period the filters get, the last n of the period (`None`: every
+    /// physics step's, 50 at 1 ms and 20 Hz as in the paper; a larger n also gives every
+    /// step's).
+    #[schemars(extend("x-unit" = "sample", "minimum" = 1))]
+    pub samples_per_period: Option<usize>,
 }
 
 impl Default for FilterSpec {
@@ -171,6 +181,7 @@ impl Default for FilterSpec {
             // In µm steps: the f32 threshold read back as f64 is 19.99999955 mm.
             jump_threshold_mm: (f64::from(f.jump_threshold_m) * 1e6).round() / 1e3,
             reacquire_after: f.reacquire_after,
+            samples_per_period: None,
         }
     }
 }
@@ -372,6 +383,15 @@ impl Scene {
                     half[n], self.initial.ball_mm[n]
                 ));
             }
+        }
+        if !(self.initial.drop_mm.is_finite() && (0.0..=500.0).contains(&self.initial.drop_mm)) {
+            return Err(format!(
+                "initial.drop_mm must be between 0 and 500 mm, got {}",
+                self.initial.drop_mm
+            ));
+        }
+        if self.filters.samples_per_period == Some(0) {
+            return Err("filters.samples_per_period must be at least 1".into());
         }
         match self.filters.averaging.as_str() {
             "mean" | "median" => {}
