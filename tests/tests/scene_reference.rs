@@ -63,8 +63,11 @@ fn every_numeric_key_states_a_unit_and_a_range() {
     }
 }
 
-/// A scene key's numeric bounds from its schema node, as (bound, inclusive).
-fn bounds(node: &Value) -> (Option<(f64, bool)>, Option<(f64, bool)>) {
+/// A bound and whether it is included.
+type Bound = Option<(f64, bool)>;
+
+/// A scene key's numeric bounds from its schema node, lower and upper.
+fn bounds(node: &Value) -> (Bound, Bound) {
     let get = |k: &str| node.get(k).and_then(Value::as_f64);
     let lo = get("exclusiveMinimum")
         .map(|v| (v, false))

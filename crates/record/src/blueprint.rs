@@ -359,7 +359,7 @@ fn log_blueprint(
 ) -> RecordingStreamResult<()> {
     // The viewer identifies blueprint data by this timeline.
     stream.set_time_sequence("blueprint", 0);
-    let (root, _) = log_node(&stream, &layout(meta, rows), &mut Ids(0))?;
+    let (root, _) = log_node(stream, &layout(meta, rows), &mut Ids(0))?;
     stream.log(
         "viewport",
         &ViewportBlueprint::new()
