@@ -250,6 +250,9 @@ fn walk(root: &Value, node: &Value, prefix: &str, when: &str, out: &mut Vec<KeyD
                 description,
                 is_table: true,
             });
+            if let Some(tag) = tag_key(root, inner, &path, prop.get("default")) {
+                out.push(tag);
+            }
             walk(root, inner, &path, when, out);
             continue;
         }
@@ -273,6 +276,42 @@ fn walk(root: &Value, node: &Value, prefix: &str, when: &str, out: &mut Vec<KeyD
             is_table: false,
         });
     }
+}
+
+/// The tag of a tagged enum (`setpoints.kind`): which variant the table is, its values and
+/// what each means.
+fn tag_key(root: &Value, node: &Value, path: &str, default: Option<&Value>) -> Option<KeyDoc> {
+    let variants = node.get("oneOf")?.as_array()?;
+    let mut tag = None;
+    let mut values = Vec::new();
+    let mut meanings = Vec::new();
+    for v in variants {
+        let v = resolve(root, v);
+        let (name, value) = v
+            .get("properties")?
+            .as_object()?
+            .iter()
+            .find_map(|(k, p)| Some((k.clone(), p.get("const")?.as_str()?.to_string())))?;
+        tag = Some(name);
+        meanings.push(format!("`{value}`: {}", text(v.get("description"))));
+        values.push(format!("`{value}`"));
+    }
+    let tag = tag?;
+    Some(KeyDoc {
+        key: format!("{path}.{tag}"),
+        when: String::new(),
+        ty: "string".into(),
+        unit: None,
+        range: format!("one of {}", values.join(", ")),
+        default: default
+            .and_then(|d| d.get(&tag))
+            .map_or_else(|| "required".into(), toml_text),
+        description: format!(
+            "Which kind of table this is; its keys follow. {}",
+            meanings.join(" ")
+        ),
+        is_table: false,
+    })
 }
 
 /// A JSON value as TOML would write it.
