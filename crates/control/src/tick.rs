@@ -81,8 +81,14 @@ impl ControlLoop {
                 self.u_prev,
                 &cfg.constraints,
             ),
-            // Nothing seen yet: hold the plate level.
-            (_, None) => project_onto_constraints([0.0; 2], [0.0; 2], &cfg.constraints),
+            // No estimate (nothing seen yet, or the Kalman filter restarted after a
+            // non-finite step): level the plate, from u(k−1) and within the Δu limits, so a
+            // restart mid-run does not jump the servos.
+            (_, None) => project_onto_constraints(
+                [-self.u_prev[0], -self.u_prev[1]],
+                self.u_prev,
+                &cfg.constraints,
+            ),
             (ControllerGains::Pid(g), Some(x)) => {
                 let target = self
                     .pid
