@@ -21,6 +21,8 @@ pub enum DesignError {
     ControlHorizonTooLong { n: usize, nu: usize },
     /// The literal law has fixed storage for N ≤ `max` (`ballplate_control::N_MAX`).
     HorizonTooLongForLiteral { n: usize, max: usize },
+    /// N beyond `mpc::PREDICTION_HORIZON_MAX`: the design's matrices grow as N².
+    PredictionHorizonTooLong { n: usize, max: usize },
     /// A weight is negative or not finite.
     NegativeWeight {
         name: &'static str,
@@ -69,6 +71,10 @@ impl fmt::Display for DesignError {
             DesignError::ControlHorizonTooLong { n, nu } => write!(
                 f,
                 "the control horizon N_u = {nu} exceeds the prediction horizon N = {n}, expected N_u <= N"
+            ),
+            DesignError::PredictionHorizonTooLong { n, max } => write!(
+                f,
+                "the prediction horizon N = {n} is too long, expected N <= {max}"
             ),
             DesignError::HorizonTooLongForLiteral { n, max } => write!(
                 f,

@@ -78,6 +78,11 @@ fn expand_weights(
     }
 }
 
+/// Longest prediction horizon [`mpc`] designs for: 20 s at T_s = 50 ms, five times the paper's
+/// longest (N = 80, Table 2) and far past any settling time of this plant. The design's C̃ is
+/// (n_y N)×(n_x N), so an unbounded N (a typo in a scene) would ask for memory no host has.
+pub const PREDICTION_HORIZON_MAX: usize = 400;
+
 /// Builds M_x, Ã, V, C̃, Ĩ_y and the gains of eq. 35 for horizons N, N_u and diagonal weights
 /// Ψ (`psi`: one per output, or n_y N entries) and Λ (`lambda`: one per input, or n_u N_u).
 pub fn mpc(
@@ -89,6 +94,12 @@ pub fn mpc(
 ) -> Result<MpcMatrices> {
     if n == 0 {
         return Err(DesignError::ZeroPredictionHorizon);
+    }
+    if n > PREDICTION_HORIZON_MAX {
+        return Err(DesignError::PredictionHorizonTooLong {
+            n,
+            max: PREDICTION_HORIZON_MAX,
+        });
     }
     if nu == 0 {
         return Err(DesignError::ZeroControlHorizon);

@@ -9,7 +9,7 @@
 //! component of an array (a per-axis setting written as one number for both axes is spread to
 //! [x, y] first); the other components keep the scene's value or the default.
 
-use crate::scene::{Scene, SceneError, toml_error};
+use crate::scene::{Scene, SceneError, error_message, toml_error};
 use std::path::Path;
 
 /// One `key = value` replacement.
@@ -81,7 +81,7 @@ pub fn parse_scene(text: &str, path: &Path, overrides: &[Override]) -> Result<Sc
         SceneError(format!(
             "{}: {} (with {label})",
             path.display(),
-            e.message().trim().replace('\n', " ")
+            error_message(&text, &e)
         ))
     })?;
     scene

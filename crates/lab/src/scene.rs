@@ -4,6 +4,9 @@
 
 use crate::metrics::MetricSettings;
 use crate::schedule::SetpointSchedule;
+use ballplate_design::mpc::PREDICTION_HORIZON_MAX;
+use ballplate_design::presets::paper;
+use ballplate_design::{ControllerKind, Preset};
 use ballplate_twin::PlantParams;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
@@ -308,10 +311,46 @@ pub(crate) fn toml_error(text: &str, path: &Path, e: &toml::de::Error) -> SceneE
     let line = e
         .span()
         .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
-    let msg = e.message().trim().replace('\n', " ");
+    let msg = error_message(text, e);
     match line {
         Some(l) => SceneError(format!("{}:{l}: {msg}", path.display())),
         None => SceneError(format!("{}: {msg}", path.display())),
+    }
+}
+
+/// The error's message on one line, led by the dotted key it points at when there is one:
+/// toml's own message for a value of the wrong type names the type, not the key.
+pub(crate) fn error_message(text: &str, e: &toml::de::Error) -> String {
+    let msg = e.message().trim().replace('\n', " ");
+    match e.span().and_then(|s| key_at(text, s.start)) {
+        Some(key) => format!("key {key}: {msg}"),
+        None => msg,
+    }
+}
+
+/// The dotted key of the `key = value` line, or the `[table]` header, holding byte `offset`
+/// of `text`: the line's key under the nearest header above it. `None` inside a value that
+/// spans lines (a multi-line array), where no key starts the line.
+fn key_at(text: &str, offset: usize) -> Option<String> {
+    let offset = offset.min(text.len());
+    let start = text[..offset].rfind('\n').map_or(0, |i| i + 1);
+    let line = text[start..].lines().next().unwrap_or("").trim();
+    let header = |l: &str| {
+        let l = l.trim();
+        l.starts_with('[')
+            .then(|| l.trim_start_matches('[').split(']').next().unwrap_or("").trim().to_string())
+    };
+    if let Some(h) = header(line) {
+        return Some(h);
+    }
+    let (key, _) = line.split_once('=')?;
+    let key = key.trim().trim_matches('"');
+    if key.is_empty() || key.contains(char::is_whitespace) {
+        return None;
+    }
+    match text[..start].lines().rev().find_map(header) {
+        Some(h) if !h.is_empty() => Some(format!("{h}.{key}")),
+        _ => Some(key.to_string()),
     }
 }
 
@@ -480,6 +519,47 @@ impl Scene {
         if let Some(ts) = c.ts_s {
             positive(ts, "controller.ts_s")?;
         }
+        // A key the preset's design does not use is refused here, by its scene name (the
+        // design's own check names its option, `pid`, not `controller.k`).
+        if let Ok(preset) = Preset::from_name(&c.preset) {
+            let kind = preset.kind();
+            let (mpc, pid) = (kind == ControllerKind::Mpc, kind == ControllerKind::Pid);
+            let lqr = matches!(preset, Preset::Lqr2 | Preset::Lqr3);
+            let keys = [
+                ("n", c.n.is_some(), mpc),
+                ("nu", c.nu.is_some(), mpc),
+                ("lambda", c.lambda.is_some(), mpc),
+                ("psi", c.psi.is_some(), mpc),
+                ("q", c.q.is_some(), lqr),
+                ("r", c.r.is_some(), lqr),
+                ("poles", c.poles.is_some(), preset == Preset::Lqr1),
+                ("k", c.k.is_some(), pid),
+                ("ti", c.ti.is_some(), pid),
+                ("td", c.td.is_some(), pid),
+            ];
+            if let Some((key, ..)) = keys.iter().find(|(_, given, applies)| *given && !applies) {
+                return Err(format!(
+                    "controller.{key} does not apply to preset \"{}\"",
+                    c.preset
+                ));
+            }
+        }
+        if let Some(n) = c.n
+            && !(1..=PREDICTION_HORIZON_MAX).contains(&n)
+        {
+            return Err(format!(
+                "controller.n must be in [1, {PREDICTION_HORIZON_MAX}], got {n}"
+            ));
+        }
+        // Every MPC preset predicts over the paper's N unless controller.n says otherwise.
+        let n = c.n.unwrap_or(paper::MPC_N);
+        if let Some(nu) = c.nu
+            && !(1..=n).contains(&nu)
+        {
+            return Err(format!(
+                "controller.nu must be in [1, N = {n}] (controller.n), got {nu}"
+            ));
+        }
         let arrays: [(&str, Option<&[f64]>); 7] = [
             ("lambda", c.lambda.as_ref().map(|a| &a[..])),
             ("q", c.q.as_ref().map(|a| &a[..])),
@@ -510,13 +590,13 @@ pub fn steps_per_period(ts: f64, dt: f64) -> Result<usize, String> {
     let most = ballplate_control::filters::SAMPLES_MAX;
     if steps > most as f64 {
         Err(format!(
-            "plant.physics.dt_s ({dt} s) gives {steps} panel samples per period; the controller averages at most {most}"
+            "plant.physics.dt_s ({dt} s) gives {steps} panel samples per period T_s (controller.ts_s, {ts} s); the controller averages at most {most}"
         ))
     } else if steps >= 1.0 && (steps * dt - ts).abs() <= 1e-6 * ts {
         Ok(steps as usize)
     } else {
         Err(format!(
-            "plant.physics.dt_s ({dt} s) must divide the control period T_s ({ts} s) into whole steps"
+            "plant.physics.dt_s ({dt} s) must divide the control period T_s (controller.ts_s, {ts} s) into whole steps"
         ))
     }
 }

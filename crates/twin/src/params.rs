@@ -494,11 +494,20 @@ impl PlantParams {
             }
         }
         let r = b.radius_m();
+        // Either side may be the wrong one: name the plate's shorter side and the ball keys.
         if 2.0 * r >= p.width_m.min(p.height_m) {
+            let (key, side) = if p.width_m <= p.height_m {
+                ("plate.width_m", p.width_m)
+            } else {
+                ("plate.height_m", p.height_m)
+            };
             return Err(err(
-                "ball.density_kg_m3",
-                "such that the ball is smaller than the plate",
-                format!("a ball of radius {r} m"),
+                key,
+                &format!(
+                    "larger than the ball's diameter {} m (from ball.mass_kg and ball.density_kg_m3)",
+                    2.0 * r
+                ),
+                side,
             ));
         }
 
@@ -526,14 +535,18 @@ impl PlantParams {
                 s.travel_min_rad,
             ));
         }
-        if s.travel_min_rad < -std::f64::consts::FRAC_PI_2
-            || s.travel_max_rad > std::f64::consts::FRAC_PI_2
-        {
-            return Err(err(
-                "servo.travel_max_rad",
-                "within ±π/2 (the arm must stay on its side of the shaft)",
-                format!("[{}, {}]", s.travel_min_rad, s.travel_max_rad),
-            ));
+        // The arm must stay on its side of the shaft; the error names the limit that does not.
+        for (key, v) in [
+            ("servo.travel_min_rad", s.travel_min_rad),
+            ("servo.travel_max_rad", s.travel_max_rad),
+        ] {
+            if v.abs() > std::f64::consts::FRAC_PI_2 {
+                return Err(err(
+                    key,
+                    "within ±π/2 (the arm must stay on its side of the shaft)",
+                    v,
+                ));
+            }
         }
         for axis in 0..2 {
             let key = |k: &str| format!("servo.{k}[{axis}]");
