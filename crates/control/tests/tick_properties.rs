@@ -223,7 +223,10 @@ fn scaled(mut cfg: LoopConfig, g: f32, l: f32) -> LoopConfig {
         ControllerGains::Mpc(MpcLaw::Literal(m)) => m.k_nu.iter_mut().for_each(|r| scale(r)),
         ControllerGains::OpenLoop => {}
     }
-    cfg.kalman.l.iter_mut().for_each(|r| r.iter_mut().for_each(|v| *v *= l));
+    cfg.kalman
+        .l
+        .iter_mut()
+        .for_each(|r| r.iter_mut().for_each(|v| *v *= l));
     cfg
 }
 

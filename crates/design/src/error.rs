@@ -21,6 +21,13 @@ pub enum DesignError {
     ControlHorizonTooLong { n: usize, nu: usize },
     /// The literal law has fixed storage for N ≤ `max` (`ballplate_control::N_MAX`).
     HorizonTooLongForLiteral { n: usize, max: usize },
+    /// The Kalman filter's Riccati equation has no solution for these noise levels (one
+    /// dwarfs the other by many orders of magnitude).
+    NoKalmanGain {
+        sigma_a: f64,
+        sigma_y: f64,
+        why: String,
+    },
     /// N beyond `mpc::PREDICTION_HORIZON_MAX`: the design's matrices grow as N².
     PredictionHorizonTooLong { n: usize, max: usize },
     /// A weight is negative or not finite.
@@ -71,6 +78,14 @@ impl fmt::Display for DesignError {
             DesignError::ControlHorizonTooLong { n, nu } => write!(
                 f,
                 "the control horizon N_u = {nu} exceeds the prediction horizon N = {n}, expected N_u <= N"
+            ),
+            DesignError::NoKalmanGain {
+                sigma_a,
+                sigma_y,
+                why,
+            } => write!(
+                f,
+                "no Kalman gain for the noise σ_a = {sigma_a} m/s², σ_y = {sigma_y} m: {why}"
             ),
             DesignError::PredictionHorizonTooLong { n, max } => write!(
                 f,

@@ -131,7 +131,12 @@ pub fn kalman(model: &DiscreteModel, noise: &KalmanNoise) -> Result<KalmanDesign
     let qn = DMatrix::<f64>::identity(axes, axes) * noise.sigma_a.powi(2);
     let ny = model.ny();
     let rn = DMatrix::<f64>::identity(ny, ny) * noise.sigma_y.powi(2);
-    let (l, p_prior) = dlqe(&model.a, &g, &model.c, &qn, &rn)?;
+    let (l, p_prior) =
+        dlqe(&model.a, &g, &model.c, &qn, &rn).map_err(|e| DesignError::NoKalmanGain {
+            sigma_a: noise.sigma_a,
+            sigma_y: noise.sigma_y,
+            why: e.to_string(),
+        })?;
     let poles = estimator_poles(&model.a, &model.c, &l);
     Ok(KalmanDesign {
         l,

@@ -8,8 +8,8 @@ use ballplate_control::{
     Averaging, Constraints, ControllerGains, FilterConfig, LoopConfig, PwmScaling,
 };
 use ballplate_design::{
-    DesignOptions, Discretisation, Geometry, KalmanNoise, MpcForm, Overrides, PidAxisSettings,
-    Preset, design,
+    DesignError, DesignOptions, Discretisation, Geometry, KalmanNoise, MpcForm, Overrides,
+    PidAxisSettings, Preset, design,
 };
 
 /// What the runner needs to close the loop.
@@ -152,7 +152,12 @@ pub fn plan(scene: &Scene) -> Result<ScenePlan, String> {
     if open_loop {
         options.overrides = Overrides::default();
     }
-    let d = design(preset, &options).map_err(|e| format!("controller: {e}"))?;
+    let d = design(preset, &options).map_err(|e| match e {
+        DesignError::NoKalmanGain { .. } => {
+            format!("kalman.sigma_accel, kalman.sigma_position_mm: {e}")
+        }
+        _ => format!("controller: {e}"),
+    })?;
     let mut loop_config = d.to_loop_config();
     if open_loop {
         loop_config.controller = ControllerGains::OpenLoop;

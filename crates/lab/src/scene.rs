@@ -337,8 +337,14 @@ fn key_at(text: &str, offset: usize) -> Option<String> {
     let line = text[start..].lines().next().unwrap_or("").trim();
     let header = |l: &str| {
         let l = l.trim();
-        l.starts_with('[')
-            .then(|| l.trim_start_matches('[').split(']').next().unwrap_or("").trim().to_string())
+        l.starts_with('[').then(|| {
+            l.trim_start_matches('[')
+                .split(']')
+                .next()
+                .unwrap_or("")
+                .trim()
+                .to_string()
+        })
     };
     if let Some(h) = header(line) {
         return Some(h);

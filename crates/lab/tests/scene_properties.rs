@@ -31,7 +31,9 @@ fn proptest_config() -> Config {
 }
 
 fn repo_path(rel: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..").join(rel)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(rel)
 }
 
 /// The scenes spoiled: one per controller family, each with every default written out so
@@ -72,7 +74,11 @@ fn range_numbers(range: &str) -> Vec<f64> {
 fn range_words(range: &str) -> Vec<String> {
     range
         .strip_prefix("one of ")
-        .map(|r| r.split(',').map(|w| w.trim().trim_matches('"').to_string()).collect())
+        .map(|r| {
+            r.split(',')
+                .map(|w| w.trim().trim_matches('"').to_string())
+                .collect()
+        })
         .unwrap_or_default()
 }
 
@@ -107,8 +113,7 @@ fn int_value(range: &str) -> BoxedStrategy<i64> {
         let n = n as i64;
         edges.extend([n.saturating_sub(1), n, n.saturating_add(1)]);
     }
-    prop_oneof![2 => prop::sample::select(edges), 1 => -1000i64..100_000]
-        .boxed()
+    prop_oneof![2 => prop::sample::select(edges), 1 => -1000i64..100_000].boxed()
 }
 
 fn float(range: &str) -> BoxedStrategy<toml::Value> {
@@ -315,5 +320,46 @@ fn the_schema_lists_the_scene_keys() {
     assert!(names.len() > 60, "only {} keys: {names:?}", names.len());
     for k in ["duration_s", "plant.ball.mass_kg", "controller.preset"] {
         assert!(names.contains(&k), "{k} missing from {names:?}");
+    }
+}
+
+/// What the property found, each shrunk to one spoil (base 0 = MPC3, 2 = LQR1), kept so a
+/// change of seed or strategy cannot lose them. Each was refused without naming its key, or
+/// (controller.n) aborted the process on a huge allocation.
+#[test]
+fn what_the_property_found() {
+    let set = |key: &str, value: toml::Value| {
+        Spoil::Set(Override {
+            key: key.into(),
+            value,
+        })
+    };
+    let found = [
+        (
+            0,
+            set("constraints.du_max_deg", toml::Value::Boolean(false)),
+        ),
+        (
+            2,
+            set(
+                "controller.k",
+                toml::Value::Array(vec![
+                    toml::Value::Float(f64::INFINITY),
+                    toml::Value::Float(0.0),
+                ]),
+            ),
+        ),
+        (0, set("plant.plate.width_m", toml::Value::Float(3.7e-119))),
+        (0, set("controller.n", toml::Value::Integer(1 << 40))),
+        (0, set("controller.nu", toml::Value::Integer(1 << 31))),
+        (0, set("controller.ts_s", toml::Value::Float(f64::NAN))),
+        (
+            0,
+            set("plant.servo.travel_min_rad", toml::Value::Float(-7.22)),
+        ),
+        (0, set("kalman.sigma_accel", toml::Value::Float(1e12))),
+    ];
+    for (base, spoil) in found {
+        check(base, std::slice::from_ref(&spoil)).unwrap_or_else(|e| panic!("{spoil:?}: {e}"));
     }
 }
