@@ -130,13 +130,16 @@ fn constraints(rate_deg: Option<f32>) -> Constraints {
     c
 }
 
+/// One period: its raw samples, the set-point, and a new open-loop input if any.
+type Step = (Vec<[f32; 2]>, [f32; 2], Option<[f32; 2]>);
+
 /// Runs the sequence and checks every tick; the first broken property is the error.
 fn check(
     loop_index: usize,
     gains: (f32, f32),
     median: bool,
     rate_deg: Option<f32>,
-    steps: &[(Vec<[f32; 2]>, [f32; 2], Option<[f32; 2]>)],
+    steps: &[Step],
 ) -> Result<(), TestCaseError> {
     let (name, base) = &LOOPS[loop_index % LOOPS.len()];
     let mut cfg = scaled(*base, gains.0, gains.1);
@@ -270,7 +273,7 @@ fn every_controller_is_covered_and_acts() {
 /// levels from u(k−1) within the Δu limits.
 #[test]
 fn a_kalman_restart_levels_the_plate_within_the_rate_limit() {
-    let mut steps = vec![
+    let mut steps: Vec<Step> = vec![
         (vec![[3459.6062, 4035.1436]], [0.0, 0.0], None),
         (vec![[0.0, 4013.9214]], [0.0, 0.0], None),
     ];
