@@ -1,4 +1,5 @@
-//! No sensor input, however broken, makes the tick panic or leave the PWM range.
+//! A ball never seen keeps the plate level. (That no sensor input, however broken, makes the
+//! tick panic or leave its limits is the property of `tick_properties.rs`.)
 
 use ballplate_control::*;
 
@@ -66,62 +67,6 @@ fn controllers() -> Vec<ControllerGains> {
         ControllerGains::Mpc(MpcLaw::Literal(literal)),
         ControllerGains::OpenLoop,
     ]
-}
-
-/// A tiny deterministic generator, so the test needs no dependency.
-struct Lcg(u64);
-impl Lcg {
-    fn next(&mut self) -> u64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        self.0 >> 33
-    }
-    fn value(&mut self) -> f32 {
-        const NASTY: [f32; 10] = [
-            f32::NAN,
-            0.0,
-            -0.0,
-            f32::INFINITY,
-            f32::NEG_INFINITY,
-            1e30,
-            -1e30,
-            4096.0,
-            f32::MIN_POSITIVE,
-            4095.0,
-        ];
-        match self.next() % 4 {
-            0 => NASTY[(self.next() % 10) as usize],
-            _ => (self.next() % 4096) as f32,
-        }
-    }
-}
-
-#[test]
-fn garbage_never_panics_and_stays_in_range() {
-    let mut rng = Lcg(7);
-    for gains in controllers() {
-        let mut lp = ControlLoop::new(config(gains));
-        for k in 0..2000 {
-            let n = (rng.next() % 130) as usize;
-            let raw: Vec<[f32; 2]> = (0..n).map(|_| [rng.value(), rng.value()]).collect();
-            let sp = [rng.value() * 1e-4, rng.value() * 1e-4];
-            if k % 100 == 0 {
-                lp.set_manual_input([rng.value(), rng.value()]);
-            }
-            let out = lp.tick(&raw, sp);
-            let pwm = PwmScaling::PAPER;
-            for n in 0..2 {
-                assert!(out.compare[n] >= pwm.min_ticks[n] && out.compare[n] <= pwm.max_ticks[n]);
-                assert!(out.u[n].is_finite());
-                assert!(out.u[n].abs() <= 20f32.to_radians() + 1e-6);
-            }
-            if let Some(x) = out.estimate {
-                assert!(x.iter().all(|v| v.is_finite()), "{x:?}");
-            }
-        }
-    }
 }
 
 #[test]
