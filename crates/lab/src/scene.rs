@@ -85,11 +85,12 @@ pub struct ControllerSpec {
     /// (§4.1, TIM3 at 20 Hz).
     #[schemars(extend("x-unit" = "s", "exclusiveMinimum" = 0))]
     pub ts_s: Option<f64>,
-    /// MPC prediction horizon N. Unset: the preset's (§5).
-    #[schemars(extend("x-unit" = "1"))]
+    /// MPC prediction horizon N. Unset: the preset's (§5). At most 400 (20 s at 50 ms, five
+    /// times the paper's longest horizon; `ballplate_design::mpc::PREDICTION_HORIZON_MAX`).
+    #[schemars(extend("x-unit" = "1", "minimum" = 1, "maximum" = PREDICTION_HORIZON_MAX))]
     pub n: Option<usize>,
-    /// MPC control horizon N_u. Unset: the preset's (§5).
-    #[schemars(extend("x-unit" = "1"))]
+    /// MPC control horizon N_u, at most N. Unset: the preset's (§5).
+    #[schemars(extend("x-unit" = "1", "minimum" = 1))]
     pub nu: Option<usize>,
     /// MPC move weights λ per axis [x, y] (eq. 25). Unset: the preset's (§5).
     #[schemars(extend("x-unit" = "1/rad²"), inner(range(min = 0)))]
