@@ -156,6 +156,10 @@ pub fn plan(scene: &Scene) -> Result<ScenePlan, String> {
         DesignError::NoKalmanGain { .. } => {
             format!("kalman.sigma_accel, kalman.sigma_position_mm: {e}")
         }
+        // The weights that make the Hessian invertible are scene keys.
+        DesignError::SingularHessian { .. } => {
+            format!("controller.lambda, controller.psi: {e}")
+        }
         _ => format!("controller: {e}"),
     })?;
     let mut loop_config = d.to_loop_config();

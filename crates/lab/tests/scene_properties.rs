@@ -358,6 +358,13 @@ fn what_the_property_found() {
             set("plant.servo.travel_min_rad", toml::Value::Float(-7.22)),
         ),
         (0, set("kalman.sigma_accel", toml::Value::Float(1e12))),
+        (
+            0,
+            set(
+                "controller.lambda",
+                toml::Value::Array(vec![toml::Value::Float(0.0), toml::Value::Float(1e12)]),
+            ),
+        ),
     ];
     for (base, spoil) in found {
         check(base, std::slice::from_ref(&spoil)).unwrap_or_else(|e| panic!("{spoil:?}: {e}"));
