@@ -174,16 +174,7 @@ fn position_panel<DB: DrawingBackend>(
         (filtered, RGBColor(255, 127, 14), "panel, filtered"),
         (truth, RGBColor(31, 119, 180), "true"),
     ];
-    for (v, color, label) in lines {
-        for (i, seg) in segments(&run.t, v).into_iter().enumerate() {
-            let drawn = chart.draw_series(LineSeries::new(seg, color.stroke_width(1)))?;
-            if i == 0 {
-                drawn.label(label).legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
-                });
-            }
-        }
-    }
+    labelled_lines(&mut chart, &run.t, lines)?;
     for (i, seg) in segments(&run.t, sp).into_iter().enumerate() {
         let drawn = chart.draw_series(DashedLineSeries::new(seg, 6, 4, BLACK.stroke_width(1)))?;
         if i == 0 {
@@ -246,16 +237,7 @@ fn arm_panel<DB: DrawingBackend>(
         (cmd, RGBColor(31, 119, 180), "commanded"),
         (actual, RGBColor(214, 39, 40), "servo"),
     ];
-    for (v, color, label) in lines {
-        for (i, seg) in segments(&run.t, v).into_iter().enumerate() {
-            let drawn = chart.draw_series(LineSeries::new(seg, color.stroke_width(1)))?;
-            if i == 0 {
-                drawn.label(label).legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
-                });
-            }
-        }
-    }
+    labelled_lines(&mut chart, &run.t, lines)?;
     if axis == 0 {
         legend(&mut chart)
     } else {
@@ -264,6 +246,26 @@ fn arm_panel<DB: DrawingBackend>(
 }
 
 type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// Each series against `t` as a solid line (gaps where a value is missing), named once in the
+/// legend.
+fn labelled_lines<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart<'a, DB>,
+    t: &[f64],
+    lines: [(&Vec<f64>, RGBColor, &str); 2],
+) -> DrawResult<DB> {
+    for (v, color, label) in lines {
+        for (i, seg) in segments(t, v).into_iter().enumerate() {
+            let drawn = chart.draw_series(LineSeries::new(seg, color.stroke_width(1)))?;
+            if i == 0 {
+                drawn.label(label).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
+                });
+            }
+        }
+    }
+    Ok(())
+}
 
 fn legend<'a, DB: DrawingBackend + 'a>(chart: &mut Chart<'a, DB>) -> DrawResult<DB> {
     chart
