@@ -277,9 +277,11 @@ mod tests {
                 filtered: FilteredPosition {
                     position: [Some(0.001 * tick as f32), None],
                     no_touch: 2,
+                    no_touch_axis: [1, 2],
                     rejected: 0,
                 },
                 estimate: Some([0.01, 0.0, -0.01, 0.1]),
+                flags: Default::default(),
             },
             cycles: 0,
         }

@@ -136,6 +136,27 @@ pub struct PwmScaling {
     pub max_ticks: [u16; 2],
 }
 
+/// The limits of the loop's supervision rules (`supervision`), in control periods; 0 turns a
+/// rule off. Not in the paper: its filters hold the last value through any dropout. The
+/// design (`ballplate-design`) sets them from times in seconds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Supervision {
+    /// A ball unseen on both axes for more than this many periods restarts the loop, which
+    /// levels the plate.
+    pub level_after_unseen_periods: u16,
+    /// An axis with no touch for this many periods in a row while the other axis reads is
+    /// flagged dead, levelled and ignored.
+    pub dead_axis_after_periods: u16,
+}
+
+impl Supervision {
+    /// Both rules off: the paper's loop, which holds the last value through any dropout.
+    pub const OFF: Supervision = Supervision {
+        level_after_unseen_periods: 0,
+        dead_axis_after_periods: 0,
+    };
+}
+
 /// Everything the control loop needs. Plain data, `Copy`, no allocation.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LoopConfig {
@@ -146,6 +167,7 @@ pub struct LoopConfig {
     pub controller: ControllerGains,
     pub constraints: Constraints,
     pub pwm: PwmScaling,
+    pub supervision: Supervision,
 }
 
 impl PwmScaling {

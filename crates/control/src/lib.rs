@@ -19,9 +19,11 @@ pub mod kalman;
 pub mod linalg;
 pub mod projection;
 pub mod pwm;
+pub mod supervision;
 pub mod telemetry;
 pub mod tick;
 pub mod wire;
 
 pub use config::*;
+pub use supervision::LoopFlags;
 pub use tick::{ControlLoop, TickOutput};

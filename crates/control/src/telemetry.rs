@@ -10,8 +10,8 @@
 //!
 //! | bytes | field |
 //! |---|---|
-//! | 1 | version (1) |
-//! | 1 | flags: bit 0 filtered x present, bit 1 filtered y present, bit 2 estimate present |
+//! | 1 | version (2) |
+//! | 1 | flags: bit 0 filtered x present, bit 1 filtered y present, bit 2 estimate present, bit 3 ball lost, bit 4 dead x axis, bit 5 dead y axis (`supervision`) |
 //! | 4 | tick k (u32), the period's index since start |
 //! | 4 | T_s (f32, s): the period, so that t = k · T_s |
 //! | 8 | set-point [x, y] (f32, m) |
@@ -21,15 +21,17 @@
 //! | 4 | compare values [x, y] (u16, timer ticks) |
 //! | 2 | samples of the period without a touch (u16) |
 //! | 2 | samples of the period rejected as jumps (u16) |
+//! | 4 | samples of the period without a touch per axis [x, y] (u16) |
 //! | 4 | the tick's cost in core cycles (u32, DWT CYCCNT; 0 where there is none) |
 
 use crate::filters::FilteredPosition;
+use crate::supervision::LoopFlags;
 use crate::tick::TickOutput;
 
 /// Layout version carried in every frame.
-pub const VERSION: u8 = 1;
+pub const VERSION: u8 = 2;
 /// Bytes of one record's payload.
-pub const PAYLOAD_BYTES: usize = 62;
+pub const PAYLOAD_BYTES: usize = 66;
 /// Bytes of payload and checksum, before byte stuffing.
 const RAW_BYTES: usize = PAYLOAD_BYTES + 2;
 /// Most bytes one frame takes on the wire, delimiter included.
@@ -116,8 +118,10 @@ pub fn encode_frame(r: &Record, out: &mut [u8; FRAME_MAX]) -> usize {
     };
     let o = &r.output;
     let [px, py] = o.filtered.position;
-    let flags =
-        u8::from(px.is_some()) | u8::from(py.is_some()) << 1 | u8::from(o.estimate.is_some()) << 2;
+    let flags = u8::from(px.is_some())
+        | u8::from(py.is_some()) << 1
+        | u8::from(o.estimate.is_some()) << 2
+        | o.flags.bits() << 3;
     put.bytes([VERSION, flags]);
     put.bytes(r.tick.to_le_bytes());
     put.f32s(&[r.ts]);
@@ -129,6 +133,8 @@ pub fn encode_frame(r: &Record, out: &mut [u8; FRAME_MAX]) -> usize {
     put.bytes(o.compare[1].to_le_bytes());
     put.bytes(o.filtered.no_touch.to_le_bytes());
     put.bytes(o.filtered.rejected.to_le_bytes());
+    put.bytes(o.filtered.no_touch_axis[0].to_le_bytes());
+    put.bytes(o.filtered.no_touch_axis[1].to_le_bytes());
     put.bytes(r.cycles.to_le_bytes());
     let crc = CRC.checksum(&raw[..PAYLOAD_BYTES]);
     raw[PAYLOAD_BYTES..].copy_from_slice(&crc.to_le_bytes());
@@ -172,6 +178,7 @@ pub fn decode_frame(frame: &[u8]) -> Result<Record, FrameError> {
     let u = t.f32s();
     let compare = [t.u16(), t.u16()];
     let (no_touch, rejected) = (t.u16(), t.u16());
+    let no_touch_axis = [t.u16(), t.u16()];
     let cycles = t.u32();
     let bit = |n: u8| flags & (1 << n) != 0;
     Ok(Record {
@@ -184,9 +191,11 @@ pub fn decode_frame(frame: &[u8]) -> Result<Record, FrameError> {
             filtered: FilteredPosition {
                 position: [bit(0).then_some(px), bit(1).then_some(py)],
                 no_touch,
+                no_touch_axis,
                 rejected,
             },
             estimate: bit(2).then_some(estimate),
+            flags: LoopFlags::from_bits(flags >> 3),
         },
         cycles,
     })
@@ -207,11 +216,13 @@ mod tests {
                 filtered: FilteredPosition {
                     position: [Some(0.012), None],
                     no_touch: 5,
+                    no_touch_axis: [1, 5],
                     rejected: 1,
                 },
                 estimate: tick
                     .is_multiple_of(2)
                     .then_some([0.01, -0.2, f32::NAN, -0.0]),
+                flags: LoopFlags::from_bits((tick % 8) as u8),
             },
             cycles: tick.wrapping_add(0x0100_0000),
         }
@@ -238,6 +249,8 @@ mod tests {
             assert_eq!(bits(&back), bits(&r));
             assert_eq!(back.output.compare, r.output.compare);
             assert_eq!(back.output.filtered.no_touch, 5);
+            assert_eq!(back.output.filtered.no_touch_axis, [1, 5]);
+            assert_eq!(back.output.flags, r.output.flags);
         }
     }
 

@@ -6,10 +6,11 @@ use crate::config::{ControllerGains, LoopConfig};
 use crate::controllers::mpc::{MpcInputs, explicit_move, output_disturbance};
 use crate::controllers::pid::PidState;
 use crate::controllers::state_feedback::state_feedback;
-use crate::filters::{FilteredPosition, PanelFilter};
+use crate::filters::{FilteredPosition, PanelFilter, SAMPLES_MAX};
 use crate::kalman::Kalman;
 use crate::projection::project_onto_constraints;
 use crate::pwm::compare_values;
+use crate::supervision::{LoopFlags, Supervisor};
 
 /// What one tick produced, for the timer and for recording.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -18,10 +19,13 @@ pub struct TickOutput {
     pub compare: [u16; 2],
     /// Servo-arm angles u(k) = [ϕ, θ] after projection, rad.
     pub u: [f32; 2],
-    /// The sample filters' result for this period.
+    /// The sample filters' result for this period (no position while the ball is lost).
     pub filtered: FilteredPosition,
-    /// Kalman estimate [x, ẋ, y, ẏ], `None` until the ball was first seen.
+    /// Kalman estimate [x, ẋ, y, ẏ], `None` until the ball was first seen and while it is
+    /// lost.
     pub estimate: Option<[f32; 4]>,
+    /// What the supervision rules decided (`supervision`): ball lost, dead axes.
+    pub flags: LoopFlags,
 }
 
 /// The control loop's state between ticks.
@@ -39,6 +43,7 @@ pub struct ControlLoop {
     d_prev: [f32; 2],
     /// Servo-arm angles for [`ControllerGains::OpenLoop`].
     manual_u: [f32; 2],
+    supervisor: Supervisor,
 }
 
 impl ControlLoop {
@@ -52,7 +57,19 @@ impl ControlLoop {
             x_prev: None,
             d_prev: [0.0; 2],
             manual_u: [0.0; 2],
+            supervisor: Supervisor::default(),
         }
+    }
+
+    /// Forgets the ball: filters, Kalman filter, PID integral and the MPC's memories start
+    /// again, as at power-up; u(k−1) stays, so the servos are not jumped.
+    fn forget_ball(&mut self) {
+        let cfg = &self.config;
+        self.filter = PanelFilter::new(cfg.filters, cfg.calibration);
+        self.kalman = Kalman::new(cfg.model, cfg.kalman);
+        self.pid = PidState::default();
+        self.x_prev = None;
+        self.d_prev = [0.0; 2];
     }
 
     pub fn config(&self) -> &LoopConfig {
@@ -67,9 +84,29 @@ impl ControlLoop {
     /// One control period. `raw` holds the period's panel samples in ADC counts [x, y]
     /// (0 or NaN for no touch); `setpoint` is [x, y] in m.
     pub fn tick(&mut self, raw: &[[f32; 2]], setpoint: [f32; 2]) -> TickOutput {
+        let mut filtered = self.filter.filter_period(raw);
+        let samples = raw.len().min(SAMPLES_MAX);
+        let flags = self
+            .supervisor
+            .observe(&self.config.supervision, samples, &filtered);
+        if flags.ball_lost {
+            self.forget_ball();
+            filtered.position = [None, None];
+        }
+        // A dead axis' held value is stale: that axis is predicted only.
+        let mut measured = filtered.position;
+        for (axis, dead) in flags.dead_axis.into_iter().enumerate() {
+            if dead {
+                measured[axis] = None;
+                self.pid.reset_axis(axis);
+            }
+        }
+        let estimate = if flags.ball_lost {
+            None
+        } else {
+            self.kalman.step(self.u_prev, measured)
+        };
         let cfg = &self.config;
-        let filtered = self.filter.filter_period(raw);
-        let estimate = self.kalman.step(self.u_prev, filtered.position);
         let setpoint = [finite_or(setpoint[0], 0.0), finite_or(setpoint[1], 0.0)];
 
         let u = match (&cfg.controller, estimate) {
@@ -102,7 +139,7 @@ impl ControlLoop {
             (ControllerGains::Mpc(law), Some(x)) => {
                 let x_prev = self.x_prev.unwrap_or(x);
                 let nu = Kalman::state_disturbance(&cfg.model, &x, &x_prev, &self.u_prev);
-                let d = match filtered.position {
+                let d = match measured {
                     [Some(px), Some(py)] => output_disturbance(&cfg.model, &[px, py], &x),
                     _ => self.d_prev,
                 };
@@ -121,6 +158,22 @@ impl ControlLoop {
                 project_onto_constraints(du, self.u_prev, &cfg.constraints)
             }
         };
+        let u = if flags.dead_axis[0] || flags.dead_axis[1] {
+            let level = project_onto_constraints(
+                [-self.u_prev[0], -self.u_prev[1]],
+                self.u_prev,
+                &cfg.constraints,
+            );
+            [0, 1].map(|axis| {
+                if flags.dead_axis[axis] {
+                    level[axis]
+                } else {
+                    u[axis]
+                }
+            })
+        } else {
+            u
+        };
         self.x_prev = estimate;
         self.u_prev = u;
         TickOutput {
@@ -128,6 +181,7 @@ impl ControlLoop {
             u,
             filtered,
             estimate,
+            flags,
         }
     }
 

@@ -5,12 +5,13 @@
 
 use crate::config::*;
 use crate::filters::FilteredPosition;
+use crate::supervision::LoopFlags;
 use crate::tick::TickOutput;
 
 /// Words of the largest configuration (the literal MPC law at N_MAX).
-pub const CONFIG_WORDS_MAX: usize = 67 + 2 * STATE_ROWS_MAX * 4 + 2 * OUTPUT_ROWS_MAX;
+pub const CONFIG_WORDS_MAX: usize = 69 + 2 * STATE_ROWS_MAX * 4 + 2 * OUTPUT_ROWS_MAX;
 /// Words of one [`TickOutput`].
-pub const TICK_WORDS: usize = 14;
+pub const TICK_WORDS: usize = 16;
 
 struct Writer<'a> {
     out: &'a mut [u32],
@@ -94,6 +95,9 @@ pub fn encode_config(cfg: &LoopConfig, out: &mut [u32]) -> Option<usize> {
         .iter()
         .chain(&p.max_ticks)
         .for_each(|&t| w.word(u32::from(t)));
+    let sv = &cfg.supervision;
+    w.word(u32::from(sv.level_after_unseen_periods));
+    w.word(u32::from(sv.dead_axis_after_periods));
     match &cfg.controller {
         ControllerGains::OpenLoop => w.word(0),
         ControllerGains::Pid(g) => {
@@ -164,6 +168,10 @@ pub fn decode_config(words: &[u32]) -> Option<LoopConfig> {
         min_ticks: [r.u16()?, r.u16()?],
         max_ticks: [r.u16()?, r.u16()?],
     };
+    let supervision = Supervision {
+        level_after_unseen_periods: r.u16()?,
+        dead_axis_after_periods: r.u16()?,
+    };
     let controller = match r.word()? {
         0 => ControllerGains::OpenLoop,
         1 => {
@@ -221,11 +229,13 @@ pub fn decode_config(words: &[u32]) -> Option<LoopConfig> {
         controller,
         constraints,
         pwm,
+        supervision,
     })
 }
 
 /// The words of a tick's output: compare values, u, filtered position (NaN = none),
-/// no-touch and rejected counts, estimate (NaN = none yet).
+/// no-touch and rejected counts, estimate (NaN = none yet), the supervision flags and the
+/// per-axis no-touch counts.
 pub fn encode_tick(t: &TickOutput) -> [u32; TICK_WORDS] {
     let nan = f32::NAN.to_bits();
     let est = t.estimate;
@@ -243,7 +253,9 @@ pub fn encode_tick(t: &TickOutput) -> [u32; TICK_WORDS] {
         est.map_or(nan, |x| x[1].to_bits()),
         est.map_or(nan, |x| x[2].to_bits()),
         est.map_or(nan, |x| x[3].to_bits()),
-        0,
+        u32::from(t.flags.bits()),
+        u32::from(t.filtered.no_touch_axis[0]),
+        u32::from(t.filtered.no_touch_axis[1]),
     ]
 }
 
@@ -257,9 +269,11 @@ pub fn decode_tick(w: &[u32; TICK_WORDS]) -> Option<TickOutput> {
         filtered: FilteredPosition {
             position: [pos(4), pos(5)],
             no_touch: u16::try_from(w[6]).ok()?,
+            no_touch_axis: [u16::try_from(w[14]).ok()?, u16::try_from(w[15]).ok()?],
             rejected: u16::try_from(w[7]).ok()?,
         },
         estimate: (w[8] == 1).then(|| [f(9), f(10), f(11), f(12)]),
+        flags: LoopFlags::from_bits(u8::try_from(w[13]).ok()?),
     })
 }
 
@@ -291,6 +305,10 @@ mod tests {
             controller,
             constraints: Constraints::paper(),
             pwm: PwmScaling::PAPER,
+            supervision: Supervision {
+                level_after_unseen_periods: 7,
+                dead_axis_after_periods: 300,
+            },
         }
     }
 
@@ -348,9 +366,13 @@ mod tests {
 
     #[test]
     fn tick_output_round_trips_with_missing_parts() {
-        for (pos, est) in [
-            ([Some(0.01), None], None),
-            ([Some(-0.02), Some(0.03)], Some([1.0, 2.0, 3.0, -4.0])),
+        for (pos, est, flags) in [
+            ([Some(0.01), None], None, 0b010),
+            (
+                [Some(-0.02), Some(0.03)],
+                Some([1.0, 2.0, 3.0, -4.0]),
+                0b101,
+            ),
         ] {
             let t = TickOutput {
                 compare: [1150, 1300],
@@ -358,9 +380,11 @@ mod tests {
                 filtered: FilteredPosition {
                     position: pos,
                     no_touch: 3,
+                    no_touch_axis: [2, 3],
                     rejected: 1,
                 },
                 estimate: est,
+                flags: LoopFlags::from_bits(flags),
             };
             assert_eq!(decode_tick(&encode_tick(&t)), Some(t));
         }

@@ -35,6 +35,10 @@ fn config(controller: ControllerGains) -> LoopConfig {
         controller,
         constraints: Constraints::paper(),
         pwm: PwmScaling::PAPER,
+        supervision: Supervision {
+            level_after_unseen_periods: 10,
+            dead_axis_after_periods: 5,
+        },
     }
 }
 

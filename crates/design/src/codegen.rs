@@ -8,7 +8,7 @@ use std::fmt::Write;
 
 use ballplate_control::{
     Averaging, Constraints, ControllerGains, DiscreteModel, FilterConfig, KalmanConfig, LoopConfig,
-    MpcLaw, PanelCalibration, PwmScaling,
+    MpcLaw, PanelCalibration, PwmScaling, Supervision,
 };
 
 use crate::presets::Design;
@@ -101,6 +101,7 @@ pub fn loop_config_expr(c: &LoopConfig) -> String {
         controller,
         constraints,
         pwm,
+        supervision,
     } = c;
     let DiscreteModel { a, b, c: cm, ts } = model;
     let PanelCalibration {
@@ -126,6 +127,10 @@ pub fn loop_config_expr(c: &LoopConfig) -> String {
         min_ticks,
         max_ticks,
     } = pwm;
+    let Supervision {
+        level_after_unseen_periods,
+        dead_axis_after_periods,
+    } = supervision;
     let averaging = match averaging {
         Averaging::Mean => "Mean",
         Averaging::Median => "Median",
@@ -173,6 +178,10 @@ pub fn loop_config_expr(c: &LoopConfig) -> String {
         vec_lit(offset),
         u16_pair(*min_ticks),
         u16_pair(*max_ticks)
+    );
+    let _ = writeln!(
+        s,
+        "    supervision: {CRATE}::Supervision {{\n{i}level_after_unseen_periods: {level_after_unseen_periods},\n{i}dead_axis_after_periods: {dead_axis_after_periods},\n    }},"
     );
     s.push('}');
     s

@@ -26,7 +26,8 @@ pub use mpc::{MpcMatrices, MpcReducedGains, mpc};
 pub use place::{acker, closed_loop_poles, eigenvalues, place, spectral_radius};
 pub use plant::{ContinuousModel, Geometry, continuous_model};
 pub use presets::{
-    ControllerDesign, ControllerKind, Design, DesignOptions, MpcForm, Overrides, PidAxisSettings,
-    Preset, StateFeedbackMethod, design, design_named,
+    ControllerDesign, ControllerKind, DEAD_AXIS_AFTER_S, Design, DesignOptions,
+    LEVEL_AFTER_UNSEEN_S, MpcForm, Overrides, PidAxisSettings, Preset, StateFeedbackMethod, design,
+    design_named, supervision_for,
 };
 pub use report::DesignReport;

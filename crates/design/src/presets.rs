@@ -5,7 +5,7 @@ use std::str::FromStr;
 
 use ballplate_control::{
     Constraints, ControllerGains, FilterConfig, KalmanConfig, LoopConfig, MpcLaw, PanelCalibration,
-    PidAxis, PidGains, PwmScaling, StateFeedbackGains,
+    PidAxis, PidGains, PwmScaling, StateFeedbackGains, Supervision,
 };
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
@@ -177,6 +177,32 @@ pub struct DesignOptions {
     pub filters: Option<FilterConfig>,
     pub constraints: Option<Constraints>,
     pub pwm: Option<PwmScaling>,
+    /// The supervision rules; `None` = [`supervision_for`] at T_s.
+    pub supervision: Option<Supervision>,
+}
+
+/// A ball unseen this long levels the plate: far beyond the panel's dropouts in normal
+/// running (a bounce or a lost contact lasts a few 1 ms samples), and short beside the second
+/// or more a ball takes to roll off a plate tilted a few degrees (chosen).
+pub const LEVEL_AFTER_UNSEEN_S: f64 = 0.5;
+/// An axis silent this long while the other reads is flagged dead (chosen: five periods at
+/// 50 ms, so a dead axis is flagged well within a second).
+pub const DEAD_AXIS_AFTER_S: f64 = 0.25;
+
+/// The supervision limits in periods of `ts` for times in seconds (0 s turns a rule off; a
+/// nonzero time is at least one period).
+pub fn supervision_for(ts: f64, level_after_unseen_s: f64, dead_axis_after_s: f64) -> Supervision {
+    let periods = |s: f64| {
+        if s > 0.0 && ts > 0.0 {
+            (s / ts).round().clamp(1.0, f64::from(u16::MAX)) as u16
+        } else {
+            0
+        }
+    };
+    Supervision {
+        level_after_unseen_periods: periods(level_after_unseen_s),
+        dead_axis_after_periods: periods(dead_axis_after_s),
+    }
 }
 
 impl Default for DesignOptions {
@@ -192,6 +218,7 @@ impl Default for DesignOptions {
             filters: None,
             constraints: None,
             pwm: None,
+            supervision: None,
         }
     }
 }
@@ -294,6 +321,7 @@ pub struct Design {
     pub filters: FilterConfig,
     pub constraints: Constraints,
     pub pwm: PwmScaling,
+    pub supervision: Supervision,
 }
 
 fn inapplicable(name: &'static str, preset: Preset) -> DesignError {
@@ -472,6 +500,9 @@ pub fn design(preset: Preset, options: &DesignOptions) -> Result<Design> {
         filters: options.filters.unwrap_or_else(FilterConfig::paper),
         constraints: options.constraints.unwrap_or_else(Constraints::paper),
         pwm: options.pwm.unwrap_or(PwmScaling::PAPER),
+        supervision: options.supervision.unwrap_or_else(|| {
+            supervision_for(options.ts, LEVEL_AFTER_UNSEEN_S, DEAD_AXIS_AFTER_S)
+        }),
     })
 }
 
@@ -511,6 +542,7 @@ impl Design {
             controller: self.gains,
             constraints: self.constraints,
             pwm: self.pwm,
+            supervision: self.supervision,
         }
     }
 }

@@ -15,6 +15,13 @@ pub struct PidState {
 }
 
 impl PidState {
+    /// Empties one axis' integral (its measurement is gone: nothing to integrate).
+    pub fn reset_axis(&mut self, axis: usize) {
+        if let Some(i) = self.integral.get_mut(axis) {
+            *i = 0.0;
+        }
+    }
+
     /// Servo-arm angles [ϕ, θ] in rad, before projection.
     /// `estimate` is [x, ẋ, y, ẏ] in SI; `setpoint` [x, y] in m.
     pub fn step(

@@ -32,6 +32,9 @@ pub struct FilteredPosition {
     /// Samples of this period that read no touch (0, NaN, ±inf or beyond full scale) on
     /// either axis.
     pub no_touch: u16,
+    /// Samples of this period that read no touch, per axis [x, y]: an axis that reads nothing
+    /// while the other reads the ball is what a broken panel wire looks like.
+    pub no_touch_axis: [u16; 2],
     /// Samples of this period dropped as jumps on either axis.
     pub rejected: u16,
 }
@@ -81,6 +84,7 @@ impl PanelFilter {
         let [mut x, mut y] = self.axes;
         let mut average = [A::new(), A::new()];
         let (mut no_touch, mut rejected) = (0u16, 0u16);
+        let mut no_touch_axis = [0u16; 2];
         // Until both axes have held a value, each sample asks whether there is one to average.
         let mut rest = raw;
         while let [sample, tail @ ..] = rest {
@@ -92,7 +96,10 @@ impl PanelFilter {
             for (axis, filter) in [&mut x, &mut y].into_iter().enumerate() {
                 match period.metres(axis, sample[axis]) {
                     Some(m) => jumped |= filter.offer(m) == Verdict::Rejected,
-                    None => touched = false,
+                    None => {
+                        touched = false;
+                        no_touch_axis[axis] += 1;
+                    }
                 }
                 // A bad sample counts as the last meaningful value (§4.1).
                 if let Some(held) = filter.held() {
@@ -105,12 +112,16 @@ impl PanelFilter {
         }
         // The rest of the period (all of it after the first one): the same chain, with the
         // `held` tests known true.
-        let (n, r) = steady(&period, rest, [&mut x, &mut y], &mut average);
-        no_touch += n;
-        rejected += r;
+        let counts = steady(&period, rest, [&mut x, &mut y], &mut average);
+        no_touch += counts.no_touch;
+        rejected += counts.rejected;
+        for (total, n) in no_touch_axis.iter_mut().zip(counts.no_touch_axis) {
+            *total += n;
+        }
         self.axes = [x, y];
         let mut out = FilteredPosition {
             no_touch,
+            no_touch_axis,
             rejected,
             ..FilteredPosition::default()
         };
@@ -122,6 +133,13 @@ impl PanelFilter {
     }
 }
 
+/// What [`steady`] counted.
+struct SteadyCounts {
+    no_touch: u16,
+    no_touch_axis: [u16; 2],
+    rejected: u16,
+}
+
 /// The chain over `samples` once both axes hold a value: the period's no-touch and rejected
 /// counts. Kept out of line so that its few values stay in registers.
 #[inline(never)]
@@ -130,9 +148,13 @@ fn steady<A: Averager>(
     samples: &[[f32; 2]],
     [x, y]: [&mut JumpReject; 2],
     [ax, ay]: &mut [A; 2],
-) -> (u16, u16) {
+) -> SteadyCounts {
     let mut axes = [*x, *y];
-    let (mut no_touch, mut rejected) = (0u16, 0u16);
+    // Dropouts on both axes, counted apart from the rare one-axis cases so that the common
+    // dropout costs one increment.
+    let mut dropouts = 0u16;
+    let (mut one_axis_no_touch, mut rejected) = (0u16, 0u16);
+    let mut rare_no_touch = [0u16; 2];
     for &sample in samples {
         let touched = [
             period.touch.contains(sample[0]),
@@ -148,11 +170,13 @@ fn steady<A: Averager>(
                 axes[1].accept(period.metres_of_touch(1, sample[1]));
             }
             // A dropout (the films do not touch): both axes hold.
-            [false, false] => no_touch += 1,
+            [false, false] => dropouts += 1,
             _ => {
                 let (next, touched, jumped) = rare_sample(period, sample, axes);
                 axes = next;
-                no_touch += u16::from(!touched);
+                one_axis_no_touch += u16::from(!(touched[0] && touched[1]));
+                rare_no_touch[0] += u16::from(!touched[0]);
+                rare_no_touch[1] += u16::from(!touched[1]);
                 rejected += u16::from(jumped);
             }
         }
@@ -161,11 +185,15 @@ fn steady<A: Averager>(
         ay.push(axes[1].last());
     }
     [*x, *y] = axes;
-    (no_touch, rejected)
+    SteadyCounts {
+        no_touch: dropouts + one_axis_no_touch,
+        no_touch_axis: rare_no_touch.map(|n| n + dropouts),
+        rejected,
+    }
 }
 
 /// A sample with a no-touch or a jump on some axis: rare, so out of the loop, and on values
-/// so that the loop's state need not live in memory. Returns the filters, touch on both axes,
+/// so that the loop's state need not live in memory. Returns the filters, touch per axis,
 /// jump on either.
 #[cold]
 #[inline(never)]
@@ -173,12 +201,12 @@ fn rare_sample(
     period: &Period,
     sample: [f32; 2],
     mut axes: [JumpReject; 2],
-) -> ([JumpReject; 2], bool, bool) {
-    let (mut touched, mut jumped) = (true, false);
+) -> ([JumpReject; 2], [bool; 2], bool) {
+    let (mut touched, mut jumped) = ([true; 2], false);
     for (axis, filter) in axes.iter_mut().enumerate() {
         match period.metres(axis, sample[axis]) {
             Some(m) => jumped |= filter.offer_after_first(m) == Verdict::Rejected,
-            None => touched = false,
+            None => touched[axis] = false,
         }
     }
     (axes, touched, jumped)
@@ -232,6 +260,7 @@ mod tests {
                     jumped |= axes[axis].offer(m) == Verdict::Rejected;
                 } else {
                     touched = false;
+                    out.no_touch_axis[axis] += 1;
                 }
                 if let Some(h) = axes[axis].held() {
                     values[axis].push(h);
@@ -259,10 +288,11 @@ mod tests {
         out
     }
 
-    fn bits(p: &FilteredPosition) -> ([Option<u32>; 2], u16, u16) {
+    fn bits(p: &FilteredPosition) -> ([Option<u32>; 2], u16, [u16; 2], u16) {
         (
             p.position.map(|v| v.map(f32::to_bits)),
             p.no_touch,
+            p.no_touch_axis,
             p.rejected,
         )
     }
