@@ -4,6 +4,7 @@
 
 mod calibrate_cmd;
 mod design_cmd;
+mod faults_cmd;
 mod output;
 mod paper;
 mod parallel;
@@ -110,6 +111,20 @@ enum Command {
         /// Print the JSON Schema of one kind of file: scene, sweep, calibration or plant.
         #[arg(long, value_name = "KIND", conflicts_with = "scene")]
         schema: Option<String>,
+        #[command(flatten)]
+        lab: LabArgs,
+    },
+    /// Run every fault scene of a folder and print how each controller came through (peak
+    /// error, recovery, ball kept, the tick's flags) as one Markdown table.
+    Faults {
+        #[arg(value_name = "DIR", default_value = "scenes/faults")]
+        dir: PathBuf,
+        /// Also write each run's .rrd and .csv and the table (faults.md) here.
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// Parallel runs (default: the number of cores).
+        #[arg(long)]
+        jobs: Option<usize>,
         #[command(flatten)]
         lab: LabArgs,
     },
@@ -343,6 +358,14 @@ fn main() -> ExitCode {
             .overrides()
             .and_then(|o| sweep_cmd::run(&sweep, &out, jobs, shard, json, &o)),
         Command::SweepMerge { dirs, out } => sweep_merge::run(&dirs, &out),
+        Command::Faults {
+            dir,
+            out,
+            jobs,
+            lab,
+        } => lab
+            .overrides()
+            .and_then(|o| faults_cmd::run(&dir, out.as_deref(), jobs, &o)),
         Command::Plot {
             csv,
             out,

@@ -85,3 +85,104 @@ fn no_ball_ever_seen_keeps_the_plate_level() {
         }
     }
 }
+
+/// A period of `n` samples of the ball at `pos` [m] (ADC counts of the paper's calibration).
+fn seen(pos: [f32; 2]) -> [[f32; 2]; 50] {
+    let cal = PanelCalibration::paper();
+    let c = [0, 1].map(|a| cal.count_at_centre[a] + pos[a] / cal.metres_per_count[a]);
+    [c; 50]
+}
+
+/// Ticks with the ball held 30 mm off the set-point, so that every controller tilts the plate.
+fn tilted(lp: &mut ControlLoop) -> TickOutput {
+    let mut out = lp.tick(&seen([0.03, -0.02]), [0.0, 0.0]);
+    for _ in 0..20 {
+        out = lp.tick(&seen([0.03, -0.02]), [0.0, 0.0]);
+    }
+    out
+}
+
+#[test]
+fn a_ball_unseen_for_the_stated_periods_levels_the_plate_then_is_found_again() {
+    let rate_limited = Constraints {
+        du_min: [-0.01; 2],
+        du_max: [0.01; 2],
+        ..Constraints::paper()
+    };
+    for gains in controllers().into_iter().take(4) {
+        let mut lp = ControlLoop::new(LoopConfig {
+            constraints: rate_limited,
+            ..config(gains)
+        });
+        let before = tilted(&mut lp);
+        assert!(
+            before.u[0].abs() > 0.005,
+            "{gains:?} did not tilt: {:?}",
+            before.u
+        );
+        assert!(!before.flags.ball_lost);
+        // 10 periods of nothing: the paper's hold keeps acting on the last reading ...
+        let mut u_prev = before.u;
+        for _ in 0..10 {
+            let out = lp.tick(&[[0.0; 2]; 50], [0.0, 0.0]);
+            assert!(!out.flags.ball_lost);
+            assert!(out.estimate.is_some());
+            u_prev = out.u;
+        }
+        // ... the 11th restarts the loop and levels the plate, within the Δu limit.
+        let mut levelled = false;
+        for _ in 0..40 {
+            let out = lp.tick(&[[0.0; 2]; 50], [0.0, 0.0]);
+            assert!(out.flags.ball_lost);
+            assert_eq!(out.estimate, None);
+            assert_eq!(out.filtered.position, [None, None]);
+            for a in 0..2 {
+                assert!((out.u[a] - u_prev[a]).abs() <= 0.01 + 1e-6);
+                assert!(
+                    out.u[a].abs() <= u_prev[a].abs() + 1e-6,
+                    "moved away from level"
+                );
+            }
+            u_prev = out.u;
+            levelled = out.u == [0.0, 0.0];
+        }
+        assert!(levelled, "{gains:?} still tilted at {u_prev:?}");
+        // Seen again: the estimate starts afresh at the new position.
+        let out = lp.tick(&seen([-0.01, 0.01]), [0.0, 0.0]);
+        assert!(!out.flags.ball_lost);
+        let x = out.estimate.expect("the ball is found again");
+        assert!(
+            (x[0] + 0.01).abs() < 1e-3 && (x[2] - 0.01).abs() < 1e-3,
+            "{x:?}"
+        );
+    }
+}
+
+#[test]
+fn an_axis_silent_while_the_other_reads_is_flagged_levelled_and_cleared() {
+    // PID, LQR and the reduced MPC law (the literal test law above drives x only).
+    for gains in controllers().into_iter().take(3) {
+        let mut lp = ControlLoop::new(config(gains));
+        let before = tilted(&mut lp);
+        let mut dead_x = seen([0.03, -0.02]);
+        for s in dead_x.iter_mut() {
+            s[0] = 0.0;
+        }
+        let flags: Vec<[bool; 2]> = (0..8)
+            .map(|_| lp.tick(&dead_x, [0.0, 0.0]).flags.dead_axis)
+            .collect();
+        // Flagged at the 5th silent period (0.25 s at 50 ms), never the y axis.
+        assert_eq!(flags[..4], [[false, false]; 4]);
+        assert_eq!(flags[4..], [[true, false]; 4]);
+        let out = lp.tick(&dead_x, [0.0, 0.0]);
+        assert_eq!(out.u[0], 0.0, "{gains:?}: the dead x axis is not levelled");
+        assert!(
+            out.u[1].abs() > 0.0,
+            "{gains:?}: y stopped being controlled"
+        );
+        assert_eq!(out.filtered.no_touch_axis, [50, 0]);
+        assert!(before.flags.dead_axis == [false; 2]);
+        let out = lp.tick(&seen([0.03, -0.02]), [0.0, 0.0]);
+        assert_eq!(out.flags.dead_axis, [false, false]);
+    }
+}

@@ -9,7 +9,7 @@ use ballplate_control::{
 };
 use ballplate_design::{
     DesignError, DesignOptions, Discretisation, Geometry, KalmanNoise, MpcForm, Overrides,
-    PidAxisSettings, Preset, design,
+    PidAxisSettings, Preset, design, supervision_for,
 };
 
 /// What the runner needs to close the loop.
@@ -110,6 +110,11 @@ pub fn design_options(scene: &Scene) -> DesignOptions {
             min_ticks: scene.pwm.min_ticks,
             max_ticks: scene.pwm.max_ticks,
         }),
+        supervision: Some(supervision_for(
+            c.ts_s.unwrap_or(defaults.ts),
+            scene.supervision.level_after_unseen_s,
+            scene.supervision.dead_axis_after_s,
+        )),
     }
 }
 
@@ -160,6 +165,11 @@ pub fn plan(scene: &Scene) -> Result<ScenePlan, String> {
         DesignError::SingularHessian { .. } => {
             format!("controller.lambda, controller.psi: {e}")
         }
+        // The input gain B grows with arm/rod (eq. 9-14): an arm of almost no length leaves the
+        // plate all but uncontrollable, and so can the poles asked for.
+        DesignError::Placement { .. } => format!(
+            "plant.linkage.arm_m, plant.linkage.rod_x_m, plant.linkage.rod_y_m, controller.poles: {e}"
+        ),
         _ => format!("controller: {e}"),
     })?;
     let mut loop_config = d.to_loop_config();

@@ -5,6 +5,7 @@
 #![allow(clippy::needless_range_loop)]
 pub mod calibrate;
 pub mod controller;
+pub mod faults;
 pub mod metrics;
 pub mod overrides;
 pub mod pil;

@@ -4,12 +4,13 @@
 //! compare values. Nothing goes around the shared tick.
 
 use crate::controller::{ScenePlan, plan};
+use crate::faults::Injector;
 use crate::metrics::{self, Metrics};
 use crate::pil::PilLoop;
 use crate::scene::Scene;
 use crate::trace::TraceRow;
 use ballplate_control::filters::no_touch_hold::is_touch;
-use ballplate_control::{ControlLoop, TickOutput};
+use ballplate_control::{ControlLoop, LoopConfig, TickOutput};
 use ballplate_twin::{Plant, RunEnd, StepSample};
 use std::path::Path;
 use std::time::Instant;
@@ -68,6 +69,13 @@ enum Controller {
 }
 
 impl Controller {
+    fn start(backend: &Backend, config: &LoopConfig) -> Result<Controller, String> {
+        Ok(match backend {
+            Backend::Sil => Controller::Sil(Box::new(ControlLoop::new(*config))),
+            Backend::Pil { elf } => Controller::Pil(PilLoop::start(elf, config)?),
+        })
+    }
+
     fn tick(&mut self, raw: &[[f32; 2]], setpoint: [f32; 2]) -> Result<TickOutput, String> {
         match self {
             Controller::Sil(c) => Ok(c.tick(raw, setpoint)),
@@ -129,10 +137,8 @@ pub fn run_with(
     if options.physics_rate {
         plant.record_steps();
     }
-    let mut control = match backend {
-        Backend::Sil => Controller::Sil(Box::new(ControlLoop::new(loop_config))),
-        Backend::Pil { elf } => Controller::Pil(PilLoop::start(elf, &loop_config)?),
-    };
+    let mut control = Controller::start(&backend, &loop_config)?;
+    let mut faults = Injector::new(scene.resolved_faults()?, seed, scene.plant.physics.dt_s);
     let periods = (scene.duration_s / ts).round() as usize;
     let mut samples = vec![[0.0f32; 2]; steps_per_period];
     let mut have_samples = false;
@@ -142,6 +148,10 @@ pub fn run_with(
 
     for k in 0..periods {
         let t = k as f64 * ts;
+        if !faults.is_empty() && faults.before_period(t, &mut plant).reset {
+            // A watchdog reset: the firmware starts again, as at power-up.
+            control = Controller::start(&backend, &loop_config)?;
+        }
         let setpoint = scene.setpoints.at(t);
         if let Some(u) = open_loop.as_ref().map(|s| s.at(t)) {
             control.set_manual_input(u)?;
@@ -188,8 +198,12 @@ pub fn run_with(
             displaced: report.as_ref().map_or(0, |r| r.displaced),
             stalled: false,
             contact: truth.contact,
+            fault: faults.active(t, ts),
+            flags: out.flags,
         });
-        let rep = plant.step_period(out.compare, &mut samples);
+        let compare = faults.deliver(t, out.compare);
+        let rep = plant.step_period(compare, &mut samples);
+        faults.corrupt_samples(t, &mut samples, &cal);
         have_samples = true;
         if let Some(e) = rep.end {
             end = End::Plant(e);

@@ -2,6 +2,8 @@
 //! says what differs. Unknown keys are rejected, and every error names the file, the line or
 //! key, and what was expected.
 
+use crate::faults::FaultSpec;
+use crate::faults::spec::Fault;
 use crate::metrics::MetricSettings;
 use crate::schedule::SetpointSchedule;
 use ballplate_design::mpc::PREDICTION_HORIZON_MAX;
@@ -59,6 +61,39 @@ pub struct Scene {
     /// Definitions the run's metrics use (settling band, stall).
     #[serde(default)]
     pub metrics: MetricSpec,
+    /// The controller's rules for a ball it does not see (`ballplate_control::supervision`).
+    #[serde(default)]
+    pub supervision: SupervisionSpec,
+    /// Faults injected into the run, in any order (`crates/lab/src/faults/`). Default: none.
+    #[serde(default)]
+    pub faults: Vec<FaultSpec>,
+}
+
+/// The tick's supervision rules (not in the paper, whose filters hold the last reading through
+/// any dropout; 0 turns a rule off and gives the paper's loop).
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct SupervisionSpec {
+    /// A ball seen on neither axis for longer than this restarts the loop, which levels the
+    /// plate until the ball is seen again. Default 0.5: chosen, far beyond the panel's
+    /// dropouts in normal running (a bounce lasts a few 1 ms samples), short beside the
+    /// second a ball takes to roll off a tilted plate. Rounded to whole control periods.
+    #[schemars(extend("x-unit" = "s", "minimum" = 0, "maximum" = 3600))]
+    pub level_after_unseen_s: f64,
+    /// An axis with no touch for this long while the other axis reads the ball is flagged
+    /// dead; its servo is levelled and its held reading ignored. Default 0.25: chosen, five
+    /// periods, so a dead axis is flagged well within a second. Rounded to whole periods.
+    #[schemars(extend("x-unit" = "s", "minimum" = 0, "maximum" = 3600))]
+    pub dead_axis_after_s: f64,
+}
+
+impl Default for SupervisionSpec {
+    fn default() -> Self {
+        Self {
+            level_after_unseen_s: ballplate_design::LEVEL_AFTER_UNSEEN_S,
+            dead_axis_after_s: ballplate_design::DEAD_AXIS_AFTER_S,
+        }
+    }
 }
 
 fn default_duration() -> f64 {
@@ -485,7 +520,31 @@ impl Scene {
         positive(self.metrics.settling_band_mm, "metrics.settling_band_mm")?;
         positive(self.metrics.stall_min_s, "metrics.stall_min_s")?;
         positive(self.metrics.rest_speed_mm_s, "metrics.rest_speed_mm_s")?;
+        for (key, v) in [
+            (
+                "supervision.level_after_unseen_s",
+                self.supervision.level_after_unseen_s,
+            ),
+            (
+                "supervision.dead_axis_after_s",
+                self.supervision.dead_axis_after_s,
+            ),
+        ] {
+            if !(v.is_finite() && (0.0..=3600.0).contains(&v)) {
+                return Err(format!("{key} must be between 0 (off) and 3600 s, got {v}"));
+            }
+        }
+        self.resolved_faults()?;
         self.validate_controller()
+    }
+
+    /// The `[[faults]]` entries, checked, with every parameter resolved.
+    pub fn resolved_faults(&self) -> Result<Vec<Fault>, String> {
+        self.faults
+            .iter()
+            .enumerate()
+            .map(|(i, f)| f.resolve(&format!("faults[{i}]"), self.duration_s))
+            .collect()
     }
 
     fn validate_controller(&self) -> Result<(), String> {

@@ -15,7 +15,15 @@ u1_cmd_deg,u2_cmd_deg,u1_actual_deg,u2_actual_deg,\
 compare_x_ticks,compare_y_ticks,\
 tilt_phi_deg,tilt_theta_deg,\
 normal_force_n,dropouts,rejected,displaced,stalled,contact,\
-ball_world_x_m,ball_world_y_m,ball_world_z_m";
+ball_world_x_m,ball_world_y_m,ball_world_z_m,\
+fault,ball_lost,dead_axis_x,dead_axis_y";
+
+/// The run CSV's one column that holds text, not a number: the faults acting in the period,
+/// their kinds joined with `+` (empty for none).
+pub const FAULT_COLUMN: &str = "fault";
+
+use crate::faults::FaultSet;
+use ballplate_control::LoopFlags;
 
 /// One control period, sampled at the control tick.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -59,4 +67,8 @@ pub struct TraceRow {
     pub stalled: bool,
     /// True while the ball touches the plate at the tick.
     pub contact: bool,
+    /// The faults acting in the period that starts at the tick (`[[faults]]`).
+    pub fault: FaultSet,
+    /// What the tick's supervision rules decided: ball lost, dead axes.
+    pub flags: LoopFlags,
 }

@@ -359,6 +359,13 @@ fn what_the_property_found() {
         ),
         (0, set("kalman.sigma_accel", toml::Value::Float(1e12))),
         (
+            2,
+            set(
+                "plant.linkage.arm_m",
+                toml::Value::Float(3.4725480079606667e-305),
+            ),
+        ),
+        (
             0,
             set(
                 "controller.lambda",

@@ -226,9 +226,16 @@ fn layout(meta: &RunMeta, rows: &[TraceRow]) -> Node {
         vec![
             series("normal force, N", "plots/normal_force", &[], &e, None),
             series(
-                "panel dropouts, rejected samples, stall",
+                "panel dropouts, rejected samples, stall, faults",
                 "plots",
-                &["/plots/dropouts", "/plots/rejected", "/plots/stalled"],
+                &[
+                    "/plots/dropouts",
+                    "/plots/rejected",
+                    "/plots/stalled",
+                    "/plots/fault",
+                    "/plots/ball_lost",
+                    "/plots/dead_axis",
+                ],
                 &e,
                 None,
             ),

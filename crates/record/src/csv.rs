@@ -77,6 +77,14 @@ pub fn csv_text(rows: &[TraceRow]) -> String {
             out.push(',');
             push_f64(&mut out, v);
         }
+        let _ = write!(
+            out,
+            ",{},{},{},{}",
+            r.fault.label(),
+            u8::from(r.flags.ball_lost),
+            u8::from(r.flags.dead_axis[0]),
+            u8::from(r.flags.dead_axis[1])
+        );
         out.push('\n');
     }
     out

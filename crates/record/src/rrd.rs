@@ -8,7 +8,10 @@
 //!   plate's surface).
 //! - `plots/…` the paper's figures: `x/{setpoint,true,panel,filtered,kalman}` and the same for
 //!   `y`, in mm; `u1/{commanded,actual}`, `u2/…` in degrees; `normal_force` (N), `dropouts`,
-//!   `rejected`, `stalled`.
+//!   `rejected`, `stalled`; `fault` (1 while an injected fault acts), `ball_lost` (1 while the
+//!   tick levels the plate for a ball it lost) and `dead_axis` (axes flagged dead, 0-2).
+//! - `faults` a text log: each change of the injected faults acting, and `faults/controller`
+//!   each change of the tick's supervision flags, at the time it happens.
 //!
 //! The recording's `run` properties name the scene, controller and seed and hold the scene as
 //! run (`scene_toml`: every default spelled out, overrides applied), so a file says on its own
@@ -23,13 +26,15 @@
 
 use std::path::Path;
 
+use ballplate_control::LoopFlags;
+use ballplate_lab::faults::FaultSet;
 use ballplate_lab::trace::TraceRow;
 use ballplate_twin::StepSample;
-use rerun::components::{FillMode, InterpolationMode, MarkerShape, Text};
+use rerun::components::{FillMode, InterpolationMode, MarkerShape, Text, TextLogLevel};
 use rerun::{
     AnyValues, Boxes3D, Color, Ellipsoids3D, LineStrips3D, Points3D, RecordingStream,
-    RecordingStreamBuilder, RecordingStreamResult, Scalars, SeriesLines, SeriesPoints, TimeColumn,
-    ViewCoordinates,
+    RecordingStreamBuilder, RecordingStreamResult, Scalars, SeriesLines, SeriesPoints, TextLog,
+    TimeColumn, ViewCoordinates,
 };
 
 use crate::RecordError;
@@ -97,7 +102,49 @@ fn log_run(rec: &RecordingStream, meta: &RunMeta, rows: &[TraceRow]) -> Recordin
     }
     let times = TimeColumn::new_duration_secs(SIM_TIME, rows.iter().map(|r| r.t));
     log_world(rec, meta, rows, &times)?;
-    log_plots(rec, rows, &times)
+    log_plots(rec, rows, &times)?;
+    log_fault_events(rec, rows)
+}
+
+/// The text log of faults and supervision flags: one entry per change.
+fn log_fault_events(rec: &RecordingStream, rows: &[TraceRow]) -> RecordingStreamResult<()> {
+    let (mut fault, mut flags) = (FaultSet::default(), LoopFlags::default());
+    for r in rows {
+        if r.fault != fault {
+            let text = if r.fault.is_empty() {
+                format!("faults over (were {})", fault.label())
+            } else {
+                format!("faults acting: {}", r.fault.label())
+            };
+            rec.set_duration_secs(SIM_TIME, r.t);
+            rec.log("faults", &TextLog::new(text).with_level(TextLogLevel::WARN))?;
+            fault = r.fault;
+        }
+        if r.flags != flags {
+            let mut said = Vec::new();
+            if r.flags.ball_lost {
+                said.push("ball lost: levelling the plate".to_string());
+            }
+            for (axis, name) in ["x", "y"].into_iter().enumerate() {
+                if r.flags.dead_axis[axis] {
+                    said.push(format!("{name} axis dead: levelled, its readings ignored"));
+                }
+            }
+            let text = if said.is_empty() {
+                "controller: all clear".to_string()
+            } else {
+                format!("controller: {}", said.join("; "))
+            };
+            rec.set_duration_secs(SIM_TIME, r.t);
+            rec.log(
+                "faults/controller",
+                &TextLog::new(text).with_level(TextLogLevel::WARN),
+            )?;
+            flags = r.flags;
+        }
+    }
+    rec.reset_time();
+    Ok(())
 }
 
 /// Run facts, axes and styling: logged once, valid at every time.
@@ -182,7 +229,10 @@ fn log_static(rec: &RecordingStream, meta: &RunMeta) -> RecordingStreamResult<()
     line(rec, "plots/normal_force", "normal force", BLUE, 1.5)?;
     line(rec, "plots/dropouts", "dropouts / period", RED, 1.0)?;
     line(rec, "plots/rejected", "rejected / period", ORANGE, 1.0)?;
-    line(rec, "plots/stalled", "stalled (0/1)", BLACK, 1.0)
+    line(rec, "plots/stalled", "stalled (0/1)", BLACK, 1.0)?;
+    line(rec, "plots/fault", "fault acting (0/1)", PURPLE, 1.5)?;
+    line(rec, "plots/ball_lost", "ball lost (0/1)", GREEN, 1.0)?;
+    line(rec, "plots/dead_axis", "dead axes (0-2)", BLUE, 1.0)
 }
 
 type Rgb = [u8; 3];
@@ -192,6 +242,7 @@ const GREY: Rgb = [150, 150, 150];
 const ORANGE: Rgb = [240, 140, 20];
 const GREEN: Rgb = [40, 160, 70];
 const RED: Rgb = [210, 40, 40];
+const PURPLE: Rgb = [140, 60, 170];
 
 fn color([r, g, b]: Rgb) -> Color {
     Color::from_rgb(r, g, b)
@@ -428,5 +479,25 @@ fn log_plots(
         "plots/stalled",
         times,
         rows.iter().map(|r| f64::from(u8::from(r.stalled))),
+    )?;
+    scalars(
+        rec,
+        "plots/fault",
+        times,
+        rows.iter()
+            .map(|r| f64::from(u8::from(!r.fault.is_empty()))),
+    )?;
+    scalars(
+        rec,
+        "plots/ball_lost",
+        times,
+        rows.iter().map(|r| f64::from(u8::from(r.flags.ball_lost))),
+    )?;
+    scalars(
+        rec,
+        "plots/dead_axis",
+        times,
+        rows.iter()
+            .map(|r| f64::from(u8::from(r.flags.dead_axis[0]) + u8::from(r.flags.dead_axis[1]))),
     )
 }

@@ -28,4 +28,5 @@ pub use per_axis::PerAxis;
 pub use plant::Plant;
 /// Rapier, re-exported so tests and benchmarks use the very same version.
 pub use rapier3d;
+pub use servo::ServoCondition;
 pub use step_log::StepSample;

@@ -14,7 +14,7 @@ use crate::params::{ParamError, PlantParams};
 use crate::pwm::Pwm;
 use crate::rolling_resistance::{self, RollingState};
 use crate::scene::{self, Scene, from_vec};
-use crate::servo::Servo;
+use crate::servo::{Servo, ServoCondition};
 use crate::step_log::StepSample;
 use rapier3d::dynamics::IntegrationParameters;
 use rapier3d::math::glamx::{DQuat, DVec3};
@@ -38,6 +38,10 @@ pub struct Plant {
     end: Option<RunEnd>,
     /// Every physics step since [`Plant::record_steps`], when asked for.
     step_log: Option<Vec<StepSample>>,
+    /// Per axis: PWM frames are lost (the servo keeps its last target).
+    frames_lost: [bool; 2],
+    /// The ball held off the plate (lifted by a hand): plate-frame [x, y] and the gap, m.
+    ball_hold: Option<([f64; 2], f64)>,
 }
 
 impl Plant {
@@ -94,6 +98,8 @@ impl Plant {
             steps: 0,
             end: None,
             step_log: None,
+            frames_lost: [false; 2],
+            ball_hold: None,
             params: params.clone(),
         };
         plant.rest_on_plate();
@@ -182,6 +188,42 @@ impl Plant {
         // No slip at the contact point −r n: v + ω × (−r n) = 0, so ω = n × v / r.
         self.scene
             .set_ball_velocity(v + plate_vel, n.cross(v) / self.radius + self.plate_angvel);
+    }
+
+    /// Degrades (or restores) the servo of `axis` (0 = x, 1 = y) from the next step on.
+    pub fn set_servo_condition(&mut self, axis: usize, condition: ServoCondition) {
+        if let Some(servo) = self.servos.get_mut(axis) {
+            servo.set_condition(condition);
+        }
+    }
+
+    /// While `lost[axis]`, the PWM frames of that axis do not reach its servo (a broken signal
+    /// wire, a glitching timer): the servo keeps the target of the last frame it got.
+    pub fn set_pwm_frames_lost(&mut self, lost: [bool; 2]) {
+        self.frames_lost = lost;
+    }
+
+    /// A push on the ball through its centre (a finger's tap): `impulse_xy` [N·s] in the plate
+    /// frame. The ball first slides; the contact's friction sets it rolling.
+    pub fn push_ball(&mut self, impulse_xy: [f64; 2]) {
+        let body = &self.scene.bodies[self.scene.ball];
+        let (v, w) = (from_vec(body.linvel()), from_vec(body.angvel()));
+        let dv = self.plate_rot * DVec3::new(impulse_xy[0], impulse_xy[1], 0.0)
+            / self.params.ball.mass_kg;
+        self.scene.set_ball_velocity(v + dv, w);
+    }
+
+    /// Lifts the ball `gap_m` above the plate where it is and holds it there, at rest, until
+    /// [`Plant::release_ball`] (the hand lets go and it drops).
+    pub fn lift_ball(&mut self, gap_m: f64) {
+        let xy = self.truth().ball_plate_pos;
+        self.ball_hold = Some((xy, gap_m.max(0.0)));
+        self.place_ball_above(xy, gap_m);
+    }
+
+    /// Lets a lifted ball drop.
+    pub fn release_ball(&mut self) {
+        self.ball_hold = None;
     }
 
     /// Keeps a [`StepSample`] of every physics step from now on (high-rate recording).
@@ -304,6 +346,9 @@ impl Plant {
 
     fn step_once(&mut self) -> ([f32; 2], ReadingKind) {
         let dt = self.params.physics.dt_s;
+        if let Some((xy, gap)) = self.ball_hold {
+            self.place_ball_above(xy, gap);
+        }
         for servo in &mut self.servos {
             servo.step(dt);
         }
@@ -368,7 +413,9 @@ impl Plant {
 
         if self.pwm.advance_to(self.time(), 0.5 * dt) {
             for (axis, servo) in self.servos.iter_mut().enumerate() {
-                servo.command_pulse(self.pwm.pulse_us(axis));
+                if !self.frames_lost[axis] {
+                    servo.command_pulse(self.pwm.pulse_us(axis));
+                }
             }
         }
 

@@ -13,6 +13,32 @@
 
 use crate::params::ServoParams;
 
+/// A servo's health: the paper's servo is [`ServoCondition::HEALTHY`]; fault studies degrade
+/// it for a while.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ServoCondition {
+    /// The gear train does not turn (a jammed gear, a stalled motor): the arm stays put.
+    pub stuck: bool,
+    /// Multiplies the rated speed (a sagging supply, a worn motor), in (0, 1].
+    pub speed_factor: f64,
+    /// Dead band width added to the servo's own, µs of pulse (a worn potentiometer).
+    pub extra_deadband_us: f64,
+}
+
+impl ServoCondition {
+    pub const HEALTHY: ServoCondition = ServoCondition {
+        stuck: false,
+        speed_factor: 1.0,
+        extra_deadband_us: 0.0,
+    };
+}
+
+impl Default for ServoCondition {
+    fn default() -> Self {
+        Self::HEALTHY
+    }
+}
+
 /// One servo's state.
 #[derive(Clone, Debug)]
 pub struct Servo {
@@ -27,6 +53,7 @@ pub struct Servo {
     arm: f64,
     target: f64,
     speed: f64,
+    condition: ServoCondition,
 }
 
 impl Servo {
@@ -47,7 +74,13 @@ impl Servo {
             arm: angle,
             target: angle,
             speed: 0.0,
+            condition: ServoCondition::HEALTHY,
         }
+    }
+
+    /// Degrades (or restores) the servo from the next step on.
+    pub fn set_condition(&mut self, condition: ServoCondition) {
+        self.condition = condition;
     }
 
     /// Target arm angle [rad] for a pulse width [µs], within the travel limits.
@@ -75,17 +108,20 @@ impl Servo {
 
     /// Moves the arm for `dt` seconds.
     pub fn step(&mut self, dt: f64) {
+        let c = self.condition;
         let err = self.target - self.gear;
-        if err.abs() <= self.half_band_rad {
+        let half_band = self.half_band_rad + 0.5 * c.extra_deadband_us.max(0.0) / self.us_per_rad;
+        if c.stuck || err.abs() <= half_band {
             self.speed = 0.0;
             return;
         }
+        let max_speed = self.max_speed * c.speed_factor.clamp(0.0, 1.0);
         let wanted = if self.lag_s > 0.0 {
             err / self.lag_s
         } else {
             err.signum() * f64::INFINITY
         };
-        let speed = wanted.clamp(-self.max_speed, self.max_speed);
+        let speed = wanted.clamp(-max_speed, max_speed);
         let mut delta = speed * dt;
         if delta.abs() > err.abs() {
             delta = err;

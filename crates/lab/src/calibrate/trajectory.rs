@@ -9,7 +9,7 @@
 //! with an error of half the plate's width, squared.
 
 use crate::scene::Scene;
-use crate::trace::{CSV_HEADER, TraceRow};
+use crate::trace::{CSV_HEADER, FAULT_COLUMN, TraceRow};
 use std::path::Path;
 
 /// The columns a recorded trajectory needs, read off one CSV.
@@ -70,7 +70,8 @@ pub fn read_csv(path: &Path) -> Result<Recorded, String> {
             f.parse::<f64>()
                 .map_err(|_| format!("line {}: field {c} is not a number: {f:?}", i + 2))
         };
-        for c in 0..n {
+        let text_column = column(FAULT_COLUMN);
+        for c in (0..n).filter(|&c| c != text_column) {
             num(c)?;
         }
         let t = num(ct)?;
