@@ -7,6 +7,17 @@
 use crate::config::{DiscreteModel, KalmanConfig};
 use crate::linalg::{add, all_finite, mat_vec, sub};
 
+/// The model's one-step prediction inside a Kalman step. The MPC's state disturbance
+/// ν(k) = x(k) − A x(k−1) − B u(k−1) (eq. 28) needs the same products, so the tick takes them
+/// from here rather than computing them twice.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Prediction {
+    /// B u(k−1).
+    pub b_u: [f32; 4],
+    /// x⁻ = A x(k−1) + B u(k−1).
+    pub x: [f32; 4],
+}
+
 #[derive(Clone, Copy, Debug)]
 pub struct Kalman {
     model: DiscreteModel,
@@ -33,17 +44,25 @@ impl Kalman {
     /// measurement per axis (`None` on an axis that had no good sample: predict only).
     /// Returns the estimate.
     pub fn step(&mut self, u_prev: [f32; 2], y: [Option<f32>; 2]) -> Option<[f32; 4]> {
+        self.step_predicted(u_prev, y).0
+    }
+
+    /// [`Self::step`], also returning the prediction it corrected (`None` when the filter
+    /// started this step and so predicted nothing).
+    pub fn step_predicted(
+        &mut self,
+        u_prev: [f32; 2],
+        y: [Option<f32>; 2],
+    ) -> (Option<[f32; 4]>, Option<Prediction>) {
         let Some(x) = self.state else {
             // Start at the first complete measurement, at rest.
             if let [Some(px), Some(py)] = y {
                 self.state = Some([px, 0.0, py, 0.0]);
             }
-            return self.state;
+            return (self.state, None);
         };
-        let x_pred = add(
-            &mat_vec(&self.model.a, &x),
-            &mat_vec(&self.model.b, &u_prev),
-        );
+        let b_u = mat_vec(&self.model.b, &u_prev);
+        let x_pred = add(&mat_vec(&self.model.a, &x), &b_u);
         let y_pred = mat_vec(&self.model.c, &x_pred);
         // A missing axis contributes no innovation.
         let innovation = [
@@ -58,7 +77,7 @@ impl Kalman {
         } else {
             None
         };
-        self.state
+        (self.state, Some(Prediction { b_u, x: x_pred }))
     }
 
     /// The state disturbance ν(k) = x(k) − A x(k−1) − B u(k−1) (eq. 28).

@@ -14,7 +14,9 @@ pub fn mat_vec<const R: usize, const C: usize>(m: &[[f32; C]; R], v: &[f32; C]) 
 /// Σ a_i b_i.
 #[inline]
 pub fn dot<const N: usize>(a: &[f32; N], b: &[f32; N]) -> f32 {
-    let mut s = 0.0;
+    // −0.0 is the additive identity of IEEE-754, so the compiler drops the first addition
+    // (from 0.0 it may not: 0.0 + −0.0 is +0.0). Only the sign of an all-zero sum differs.
+    let mut s = -0.0;
     for i in 0..N {
         s += a[i] * b[i];
     }

@@ -3,11 +3,12 @@
 //! The firmware and the twin both call exactly [`ControlLoop::tick`].
 
 use crate::config::{ControllerGains, LoopConfig};
-use crate::controllers::mpc::{MpcInputs, explicit_move, output_disturbance};
+use crate::controllers::mpc::{MpcInputs, explicit_move_given_bu, output_disturbance};
 use crate::controllers::pid::PidState;
 use crate::controllers::state_feedback::state_feedback;
 use crate::filters::{FilteredPosition, PanelFilter, SAMPLES_MAX};
 use crate::kalman::Kalman;
+use crate::linalg::{mat_vec, sub};
 use crate::projection::project_onto_constraints;
 use crate::pwm::compare_values;
 use crate::supervision::{LoopFlags, Supervisor};
@@ -37,8 +38,6 @@ pub struct ControlLoop {
     pid: PidState,
     /// u(k−1), the input applied over the last period.
     u_prev: [f32; 2],
-    /// x(k−1), for the state disturbance of eq. 28.
-    x_prev: Option<[f32; 4]>,
     /// The last output disturbance, held while a period has no measurement.
     d_prev: [f32; 2],
     /// Servo-arm angles for [`ControllerGains::OpenLoop`].
@@ -54,7 +53,6 @@ impl ControlLoop {
             kalman: Kalman::new(config.model, config.kalman),
             pid: PidState::default(),
             u_prev: [0.0; 2],
-            x_prev: None,
             d_prev: [0.0; 2],
             manual_u: [0.0; 2],
             supervisor: Supervisor::default(),
@@ -68,7 +66,6 @@ impl ControlLoop {
         self.filter = PanelFilter::new(cfg.filters, cfg.calibration);
         self.kalman = Kalman::new(cfg.model, cfg.kalman);
         self.pid = PidState::default();
-        self.x_prev = None;
         self.d_prev = [0.0; 2];
     }
 
@@ -101,10 +98,10 @@ impl ControlLoop {
                 self.pid.reset_axis(axis);
             }
         }
-        let estimate = if flags.ball_lost {
-            None
+        let (estimate, prediction) = if flags.ball_lost {
+            (None, None)
         } else {
-            self.kalman.step(self.u_prev, measured)
+            self.kalman.step_predicted(self.u_prev, measured)
         };
         let cfg = &self.config;
         let setpoint = [finite_or(setpoint[0], 0.0), finite_or(setpoint[1], 0.0)];
@@ -137,14 +134,23 @@ impl ControlLoop {
                 self.absolute(target)
             }
             (ControllerGains::Mpc(law), Some(x)) => {
-                let x_prev = self.x_prev.unwrap_or(x);
-                let nu = Kalman::state_disturbance(&cfg.model, &x, &x_prev, &self.u_prev);
+                // ν(k) = x(k) − A x(k−1) − B u(k−1) (eq. 28), where x(k−1) is the last tick's
+                // estimate, the state the Kalman step started from: its prediction x⁻ is
+                // exactly A x(k−1) + B u(k−1). When the filter started this tick there is no
+                // x(k−1), and x(k) stands in for it.
+                let (nu, b_u) = match prediction {
+                    Some(p) => (sub(&x, &p.x), p.b_u),
+                    None => (
+                        Kalman::state_disturbance(&cfg.model, &x, &x, &self.u_prev),
+                        mat_vec(&cfg.model.b, &self.u_prev),
+                    ),
+                };
                 let d = match measured {
                     [Some(px), Some(py)] => output_disturbance(&cfg.model, &[px, py], &x),
                     _ => self.d_prev,
                 };
                 self.d_prev = d;
-                let du = explicit_move(
+                let du = explicit_move_given_bu(
                     law,
                     &cfg.model,
                     &MpcInputs {
@@ -154,6 +160,7 @@ impl ControlLoop {
                         output_disturbance: d,
                         setpoint,
                     },
+                    &b_u,
                 );
                 project_onto_constraints(du, self.u_prev, &cfg.constraints)
             }
@@ -174,7 +181,6 @@ impl ControlLoop {
         } else {
             u
         };
-        self.x_prev = estimate;
         self.u_prev = u;
         TickOutput {
             compare: compare_values(u, &cfg.pwm),

@@ -31,25 +31,35 @@ pub fn output_disturbance(model: &DiscreteModel, y: &[f32; 2], x: &[f32; 4]) -> 
 
 /// The unconstrained first move Δu(k|k) of eq. 34.
 pub fn explicit_move(law: &MpcLaw, model: &DiscreteModel, inp: &MpcInputs) -> [f32; 2] {
+    explicit_move_given_bu(law, model, inp, &mat_vec(&model.b, &inp.u_prev))
+}
+
+/// [`explicit_move`] given B u(k−1), which the tick takes from the Kalman prediction.
+pub fn explicit_move_given_bu(
+    law: &MpcLaw,
+    model: &DiscreteModel,
+    inp: &MpcInputs,
+    b_u: &[f32; 4],
+) -> [f32; 2] {
+    // V (B u(k−1) + ν(k)) in eq. 34.
+    let w = add(b_u, &inp.state_disturbance);
     match law {
-        MpcLaw::Reduced(r) => reduced_move(r, model, inp),
-        MpcLaw::Literal(l) => literal_move(l, model, inp),
+        MpcLaw::Reduced(r) => reduced_move(r, inp, &w),
+        MpcLaw::Literal(l) => literal_move(l, model, inp, &w),
     }
 }
 
-fn reduced_move(r: &MpcReduced, model: &DiscreteModel, inp: &MpcInputs) -> [f32; 2] {
-    let w = add(&mat_vec(&model.b, &inp.u_prev), &inp.state_disturbance);
+fn reduced_move(r: &MpcReduced, inp: &MpcInputs, w: &[f32; 4]) -> [f32; 2] {
     let target = mat_vec(&r.k_sp, &sub(&inp.setpoint, &inp.output_disturbance));
     let free_x = mat_vec(&r.k_x, &inp.x);
-    let free_v = mat_vec(&r.k_v, &w);
+    let free_v = mat_vec(&r.k_v, w);
     [
         target[0] - free_x[0] - free_v[0],
         target[1] - free_x[1] - free_v[1],
     ]
 }
 
-fn literal_move(l: &MpcLiteral, model: &DiscreteModel, inp: &MpcInputs) -> [f32; 2] {
-    let w = add(&mat_vec(&model.b, &inp.u_prev), &inp.state_disturbance);
+fn literal_move(l: &MpcLiteral, model: &DiscreteModel, inp: &MpcInputs, w: &[f32; 4]) -> [f32; 2] {
     let n = l.n.min(crate::config::N_MAX);
     let mut du = [0.0f32; 2];
     // Walk the horizon block by block: predicted state of step p+1, its output, the error
@@ -58,7 +68,7 @@ fn literal_move(l: &MpcLiteral, model: &DiscreteModel, inp: &MpcInputs) -> [f32;
         let mut x_pred = [0.0f32; 4];
         for (i, xp) in x_pred.iter_mut().enumerate() {
             let row = 4 * p + i;
-            *xp = crate::linalg::dot(&l.a_tilde[row], &inp.x) + crate::linalg::dot(&l.v[row], &w);
+            *xp = crate::linalg::dot(&l.a_tilde[row], &inp.x) + crate::linalg::dot(&l.v[row], w);
         }
         let y_pred = mat_vec(&model.c, &x_pred);
         let e = sub(&sub(&inp.setpoint, &y_pred), &inp.output_disturbance);
