@@ -2,6 +2,9 @@
 //! one is ignored. If the readings stay far away for many samples in a row, the ball really is
 //! there (it moved during a long dropout) and the filter re-acquires it, so it cannot lock onto
 //! a stale position forever.
+//!
+//! The filter is unit-agnostic: the panel filter runs it on ADC counts, with the threshold
+//! converted from metres once per axis (`super::threshold_in_counts`).
 
 /// Outcome of offering one reading.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -13,6 +16,7 @@ pub enum Verdict {
 /// Jump rejection on one axis, holding the last accepted value.
 #[derive(Clone, Copy, Debug)]
 pub struct JumpReject {
+    /// Largest accepted distance from the last accepted value, in the readings' unit.
     threshold: f32,
     reacquire_after: u16,
     /// The last accepted value, meaningful once `seen`.
@@ -70,13 +74,34 @@ impl JumpReject {
     /// for every reading.
     #[inline(always)]
     pub fn is_near(&self, value: f32) -> bool {
-        (value - self.last).abs() <= self.threshold
+        self.near().contains(self.last, value)
     }
 
     /// The value held from now on.
     #[inline(always)]
     pub fn last(&self) -> f32 {
         self.last
+    }
+
+    /// The jump test against a held value kept elsewhere (see [`Near`]).
+    #[inline(always)]
+    pub fn near(&self) -> Near {
+        Near {
+            threshold: self.threshold,
+        }
+    }
+
+    /// Sets the held value (once some reading was accepted) without touching the streak of
+    /// rejections: what a loop that accepted readings through [`Near`] writes back.
+    #[inline(always)]
+    pub fn set_last(&mut self, value: f32) {
+        self.last = value;
+    }
+
+    /// Ends the streak of rejections, as an accepted reading does.
+    #[inline(always)]
+    pub fn end_streak(&mut self) {
+        self.consecutive = 0;
     }
 
     /// Takes `value` as the held one (what `offer` does with a reading it accepts).
@@ -88,11 +113,24 @@ impl JumpReject {
     }
 }
 
+/// The jump test on its own, for a loop that keeps the held value in a register.
+#[derive(Clone, Copy, Debug)]
+pub struct Near {
+    threshold: f32,
+}
+
+impl Near {
+    /// `value` is within the threshold of `held` ([`JumpReject::is_near`]).
+    #[inline(always)]
+    pub fn contains(&self, held: f32, value: f32) -> bool {
+        (value - held).abs() <= self.threshold
+    }
+}
+
 /// One more reading too far from the last accepted one: the new count of them in a row, and
-/// whether that many means the ball really is there. Rare (false readings), so out of the
-/// sample loop, and on plain values so that the filter's state can stay in registers.
-#[cold]
-#[inline(never)]
+/// whether that many means the ball really is there. Rare (false readings): the panel
+/// filter's sample loop reaches it only through its out-of-line path for rare samples.
+#[inline(always)]
 fn count_jump(consecutive: u16, reacquire_after: u16) -> (u16, bool) {
     let consecutive = consecutive.saturating_add(1);
     (

@@ -3,10 +3,19 @@
 //! Each axis is filtered on its own: the panel reads x and y in separate pin
 //! configurations (Table 1), so one can fail while the other does not.
 //!
-//! The chain runs in one pass over the samples, with everything that does not change within a
-//! period (calibration, the touch window, the jump threshold) read once before the loop, and
-//! the average accumulated as the samples arrive. On the Cortex-M4F the sample loop is the
-//! bulk of a tick (50 sample pairs against one Kalman step and one control law).
+//! The chain runs in one pass over the samples and in ADC counts: the jump threshold is
+//! converted to counts once (per axis, at construction) and only the period's average, or the
+//! held value, is converted to metres. Everything that does not change within a period (the
+//! touch window, the thresholds) is decided before the loop, and the average is accumulated
+//! as the samples arrive. On the Cortex-M4F the sample loop is the bulk of a tick (50 sample
+//! pairs against one Kalman step and one control law).
+//!
+//! Counts instead of metres changes results only in their last bits: the jump test
+//! |c − l| ≤ t / |s| is |c − l|·|s| ≤ t up to rounding, which decides differently only for a
+//! reading within a few parts per million of the threshold; the median is the same sample, so
+//! the same bits; the mean is rounded differently, by at most 3 µm (a twenty-fifth of a
+//! count) for 50 samples (see `tests::counts_match_the_chain_in_metres`). Real counts are
+//! whole numbers, whose sum is exact: the mean in counts is the more accurate one.
 
 pub mod jump_reject;
 pub mod mean;
@@ -20,7 +29,7 @@ use median::Median;
 use no_touch_hold::TouchWindow;
 
 /// Most samples one period may average; the paper uses 50 (and notes > 100 fit in 50 ms).
-/// Samples beyond this are ignored, which keeps the median's buffer on the stack.
+/// Samples beyond this are ignored, which keeps the median's buffer a fixed size.
 pub const SAMPLES_MAX: usize = 128;
 
 /// What the filters made of one period.
@@ -39,200 +48,196 @@ pub struct FilteredPosition {
     pub rejected: u16,
 }
 
-/// The closing average of the chain, fed one held value per sample.
+/// The closing average of the chain, fed one held value (ADC counts) per sample.
 pub trait Averager {
-    fn new() -> Self;
-    fn push(&mut self, value: f32);
-    /// The average of what was pushed, `None` if nothing was.
-    fn finish(&mut self) -> Option<f32>;
+    fn push(&mut self, count: f32);
+    /// The average of what was pushed, converted to metres by `metres` (monotone), `None` if
+    /// nothing was pushed.
+    fn finish(&mut self, metres: impl Fn(f32) -> f32) -> Option<f32>;
 }
 
 /// State of the sample filters across periods.
 #[derive(Clone, Copy, Debug)]
 pub struct PanelFilter {
-    config: FilterConfig,
+    averaging: Averaging,
     calibration: PanelCalibration,
+    touch: TouchWindow,
+    /// Jump rejection per axis, on counts.
     axes: [JumpReject; 2],
+    /// The median's samples per axis: scratch, overwritten every period.
+    median_keys: [[u32; SAMPLES_MAX]; 2],
 }
 
 impl PanelFilter {
     pub fn new(config: FilterConfig, calibration: PanelCalibration) -> Self {
-        let jr = JumpReject::new(config.jump_threshold_m, config.reacquire_after);
+        let axis = |a: usize| {
+            let threshold =
+                threshold_in_counts(config.jump_threshold_m, calibration.metres_per_count[a]);
+            JumpReject::new(threshold, config.reacquire_after)
+        };
         Self {
-            config,
+            averaging: config.averaging,
             calibration,
-            axes: [jr, jr],
+            touch: TouchWindow::new(calibration.full_scale_counts),
+            axes: [axis(0), axis(1)],
+            median_keys: [[0; SAMPLES_MAX]; 2],
         }
     }
 
     /// Filters one period of raw readings in ADC counts.
     pub fn filter_period(&mut self, raw: &[[f32; 2]]) -> FilteredPosition {
-        match self.config.averaging {
-            Averaging::Mean => self.one_pass::<Mean>(raw),
-            Averaging::Median => self.one_pass::<Median>(raw),
-        }
-    }
-
-    fn one_pass<A: Averager>(&mut self, raw: &[[f32; 2]]) -> FilteredPosition {
         let raw = &raw[..raw.len().min(SAMPLES_MAX)];
-        let period = Period {
-            touch: TouchWindow::new(self.calibration.full_scale_counts),
-            centre: self.calibration.count_at_centre,
-            scale: self.calibration.metres_per_count,
-        };
-        // Local copies, so the filter state lives in registers through the loop.
-        let [mut x, mut y] = self.axes;
-        let mut average = [A::new(), A::new()];
-        let (mut no_touch, mut rejected) = (0u16, 0u16);
-        let mut no_touch_axis = [0u16; 2];
-        // Until both axes have held a value, each sample asks whether there is one to average.
-        let mut rest = raw;
-        while let [sample, tail @ ..] = rest {
-            if x.held().is_some() && y.held().is_some() {
-                break;
+        let (axes, touch, cal) = (&mut self.axes, self.touch, &self.calibration);
+        match self.averaging {
+            Averaging::Mean => one_pass(axes, touch, cal, raw, [Mean::new(), Mean::new()]),
+            Averaging::Median => {
+                let [kx, ky] = &mut self.median_keys;
+                one_pass(axes, touch, cal, raw, [Median::new(kx), Median::new(ky)])
             }
-            let mut touched = true;
-            let mut jumped = false;
-            for (axis, filter) in [&mut x, &mut y].into_iter().enumerate() {
-                match period.metres(axis, sample[axis]) {
-                    Some(m) => jumped |= filter.offer(m) == Verdict::Rejected,
-                    None => {
-                        touched = false;
-                        no_touch_axis[axis] += 1;
-                    }
-                }
-                // A bad sample counts as the last meaningful value (§4.1).
-                if let Some(held) = filter.held() {
-                    average[axis].push(held);
-                }
-            }
-            no_touch += u16::from(!touched);
-            rejected += u16::from(jumped);
-            rest = tail;
         }
-        // The rest of the period (all of it after the first one): the same chain, with the
-        // `held` tests known true.
-        let counts = steady(&period, rest, [&mut x, &mut y], &mut average);
-        no_touch += counts.no_touch;
-        rejected += counts.rejected;
-        for (total, n) in no_touch_axis.iter_mut().zip(counts.no_touch_axis) {
-            *total += n;
-        }
-        self.axes = [x, y];
-        let mut out = FilteredPosition {
-            no_touch,
-            no_touch_axis,
-            rejected,
-            ..FilteredPosition::default()
-        };
-        for (axis, average) in average.iter_mut().enumerate() {
-            // Before the first good sample ever, the last good value is all there is.
-            out.position[axis] = average.finish().or(self.axes[axis].held());
-        }
-        out
     }
 }
 
-/// What [`steady`] counted.
-struct SteadyCounts {
-    no_touch: u16,
-    no_touch_axis: [u16; 2],
-    rejected: u16,
+/// The jump threshold of one axis in counts: |c − l|·|s| ≤ t ⇔ |c − l| ≤ t / |s|.
+fn threshold_in_counts(metres: f32, metres_per_count: f32) -> f32 {
+    if metres_per_count == 0.0 {
+        // Every reading is at 0 m, so within any threshold that is not negative.
+        return if metres >= 0.0 {
+            f32::INFINITY
+        } else {
+            f32::NAN
+        };
+    }
+    metres / metres_per_count.abs()
 }
 
-/// The chain over `samples` once both axes hold a value: the period's no-touch and rejected
-/// counts. Kept out of line so that its few values stay in registers.
+/// The chain over one period (at most [`SAMPLES_MAX`] samples).
+fn one_pass<A: Averager>(
+    axes: &mut [JumpReject; 2],
+    touch: TouchWindow,
+    cal: &PanelCalibration,
+    raw: &[[f32; 2]],
+    mut average: [A; 2],
+) -> FilteredPosition {
+    let mut out = FilteredPosition::default();
+    // Until both axes have held a value, each sample asks whether there is one to average.
+    let mut rest = raw;
+    while let [sample, tail @ ..] = rest {
+        if axes[0].held().is_some() && axes[1].held().is_some() {
+            break;
+        }
+        let mut touched = true;
+        let mut jumped = false;
+        for (axis, filter) in axes.iter_mut().enumerate() {
+            if touch.contains(sample[axis]) {
+                jumped |= filter.offer(sample[axis]) == Verdict::Rejected;
+            } else {
+                touched = false;
+                out.no_touch_axis[axis] += 1;
+            }
+            // A bad sample counts as the last meaningful value (§4.1).
+            if let Some(held) = filter.held() {
+                average[axis].push(held);
+            }
+        }
+        out.no_touch += u16::from(!touched);
+        out.rejected += u16::from(jumped);
+        rest = tail;
+    }
+    // The rest of the period (all of it after the first one): the same chain, with the
+    // `held` tests known true.
+    let mut average = steady(touch, rest, axes, average, &mut out);
+    for (axis, average) in average.iter_mut().enumerate() {
+        let metres = |count| cal.position(axis, count);
+        // Before the first good sample ever, the last good value is all there is.
+        out.position[axis] = average
+            .finish(metres)
+            .or_else(|| axes[axis].held().map(metres));
+    }
+    out
+}
+
+/// The chain over `samples` once both axes hold a value; adds its counts to `out`. Kept out
+/// of line so that its few values stay in registers: the common sample (a touch on both
+/// axes, no jump) needs the held values and the thresholds only. The rest of the filters'
+/// state, the jump streaks, is touched by the rare samples alone, in memory.
 #[inline(never)]
 fn steady<A: Averager>(
-    period: &Period,
+    touch: TouchWindow,
     samples: &[[f32; 2]],
-    [x, y]: [&mut JumpReject; 2],
-    [ax, ay]: &mut [A; 2],
-) -> SteadyCounts {
-    let mut axes = [*x, *y];
-    // Dropouts on both axes, counted apart from the rare one-axis cases so that the common
-    // dropout costs one increment.
+    axes: &mut [JumpReject; 2],
+    [mut ax, mut ay]: [A; 2],
+    out: &mut FilteredPosition,
+) -> [A; 2] {
+    let (mut x, mut y) = (axes[0].last(), axes[1].last());
+    let (near_x, near_y) = (axes[0].near(), axes[1].near());
+    // Whether both axes accepted a sample since the last rare one, which ends their streaks
+    // of rejections: one register to set instead of two counters to clear.
+    let mut both_accepted = false;
+    // Dropouts on both axes: the common no-touch, one increment.
     let mut dropouts = 0u16;
-    let (mut one_axis_no_touch, mut rejected) = (0u16, 0u16);
-    let mut rare_no_touch = [0u16; 2];
-    for &sample in samples {
-        let touched = [
-            period.touch.contains(sample[0]),
-            period.touch.contains(sample[1]),
-        ];
+    for &[cx, cy] in samples {
+        let touched = [touch.contains(cx), touch.contains(cy)];
         match touched {
             // The common sample: a touch on both axes, and no jump.
-            [true, true]
-                if axes[0].is_near(period.metres_of_touch(0, sample[0]))
-                    && axes[1].is_near(period.metres_of_touch(1, sample[1])) =>
-            {
-                axes[0].accept(period.metres_of_touch(0, sample[0]));
-                axes[1].accept(period.metres_of_touch(1, sample[1]));
+            [true, true] if near_x.contains(x, cx) && near_y.contains(y, cy) => {
+                (x, y) = (cx, cy);
+                both_accepted = true;
             }
             // A dropout (the films do not touch): both axes hold.
             [false, false] => dropouts += 1,
+            // A no-touch on one axis only, or a jump.
             _ => {
-                let (next, touched, jumped) = rare_sample(period, sample, axes);
-                axes = next;
-                one_axis_no_touch += u16::from(!(touched[0] && touched[1]));
-                rare_no_touch[0] += u16::from(!touched[0]);
-                rare_no_touch[1] += u16::from(!touched[1]);
-                rejected += u16::from(jumped);
+                write_back(axes, [x, y], both_accepted);
+                both_accepted = false;
+                rare_sample([cx, cy], touched, axes, out);
+                (x, y) = (axes[0].last(), axes[1].last());
             }
         }
         // A bad sample counts as the last meaningful value (§4.1).
-        ax.push(axes[0].last());
-        ay.push(axes[1].last());
+        ax.push(x);
+        ay.push(y);
     }
-    [*x, *y] = axes;
-    SteadyCounts {
-        no_touch: dropouts + one_axis_no_touch,
-        no_touch_axis: rare_no_touch.map(|n| n + dropouts),
-        rejected,
+    write_back(axes, [x, y], both_accepted);
+    out.no_touch += dropouts;
+    for n in &mut out.no_touch_axis {
+        *n += dropouts;
+    }
+    [ax, ay]
+}
+
+/// Puts the loop's held values back into the filters, and ends their streaks of rejections
+/// if both axes accepted a sample since.
+#[inline(always)]
+fn write_back(axes: &mut [JumpReject; 2], held: [f32; 2], both_accepted: bool) {
+    for (filter, held) in axes.iter_mut().zip(held) {
+        filter.set_last(held);
+        if both_accepted {
+            filter.end_streak();
+        }
     }
 }
 
-/// A sample with a no-touch or a jump on some axis: rare, so out of the loop, and on values
-/// so that the loop's state need not live in memory. Returns the filters, touch per axis,
-/// jump on either.
+/// A sample with a no-touch on one axis only or a jump on some axis: rare, so out of the
+/// loop, on the filters in memory.
 #[cold]
 #[inline(never)]
 fn rare_sample(
-    period: &Period,
     sample: [f32; 2],
-    mut axes: [JumpReject; 2],
-) -> ([JumpReject; 2], [bool; 2], bool) {
-    let (mut touched, mut jumped) = ([true; 2], false);
+    touched: [bool; 2],
+    axes: &mut [JumpReject; 2],
+    out: &mut FilteredPosition,
+) {
+    let mut jumped = false;
     for (axis, filter) in axes.iter_mut().enumerate() {
-        match period.metres(axis, sample[axis]) {
-            Some(m) => jumped |= filter.offer_after_first(m) == Verdict::Rejected,
-            None => touched[axis] = false,
+        if touched[axis] {
+            jumped |= filter.offer_after_first(sample[axis]) == Verdict::Rejected;
+        } else {
+            out.no_touch_axis[axis] += 1;
         }
     }
-    (axes, touched, jumped)
-}
-
-/// What stays fixed over one period: the touch window and the calibration.
-struct Period {
-    touch: TouchWindow,
-    centre: [f32; 2],
-    scale: [f32; 2],
-}
-
-impl Period {
-    /// The reading in metres from the panel centre, `None` for no touch.
-    #[inline(always)]
-    fn metres(&self, axis: usize, count: f32) -> Option<f32> {
-        self.touch
-            .contains(count)
-            .then(|| self.metres_of_touch(axis, count))
-    }
-
-    /// The metres of a reading known to be a touch.
-    #[inline(always)]
-    fn metres_of_touch(&self, axis: usize, count: f32) -> f32 {
-        (count - self.centre[axis]) * self.scale[axis]
-    }
+    out.no_touch += u16::from(!(touched[0] && touched[1]));
+    out.rejected += u16::from(jumped);
 }
 
 #[cfg(test)]
@@ -240,24 +245,42 @@ mod tests {
     use super::*;
     use std::vec::Vec;
 
-    /// The chain as first written (one sample at a time through `is_touch`, the calibration
-    /// and `offer`, then a sorted median or an iterator sum): the one-pass filter must give
-    /// the same bits.
+    /// Which domain the sample-by-sample chain runs in.
+    #[derive(Clone, Copy, PartialEq)]
+    enum Domain {
+        /// The definition of the one-pass filter: jump test and average in counts, the result
+        /// converted to metres.
+        Counts,
+        /// The chain as first written: every sample converted to metres, then the jump test
+        /// (threshold in metres) and the average.
+        Metres,
+    }
+
+    /// The chain one sample at a time through `is_touch` and `offer`, then a sorted median
+    /// or an iterator sum.
     fn reference(
+        domain: Domain,
         cfg: FilterConfig,
         cal: PanelCalibration,
         axes: &mut [JumpReject; 2],
         raw: &[[f32; 2]],
     ) -> FilteredPosition {
         let raw = &raw[..raw.len().min(SAMPLES_MAX)];
+        // What the filter holds and averages, and how that becomes metres.
+        type Map = fn(&PanelCalibration, usize, f32) -> f32;
+        let (same, position): (Map, Map) = (|_, _, v| v, PanelCalibration::position);
+        let (value, metres) = match domain {
+            Domain::Counts => (same, position),
+            Domain::Metres => (position, same),
+        };
         let mut out = FilteredPosition::default();
         let mut values = [Vec::new(), Vec::new()];
         for sample in raw {
             let (mut touched, mut jumped) = (true, false);
             for axis in 0..2 {
                 if no_touch_hold::is_touch(sample[axis], cal.full_scale_counts) {
-                    let m = cal.position(axis, sample[axis]);
-                    jumped |= axes[axis].offer(m) == Verdict::Rejected;
+                    let v = value(&cal, axis, sample[axis]);
+                    jumped |= axes[axis].offer(v) == Verdict::Rejected;
                 } else {
                     touched = false;
                     out.no_touch_axis[axis] += 1;
@@ -270,35 +293,39 @@ mod tests {
             out.rejected += u16::from(jumped);
         }
         for axis in 0..2 {
+            let m = |v: f32| metres(&cal, axis, v);
             let v = &mut values[axis];
             let avg = match cfg.averaging {
-                Averaging::Mean => (!v.is_empty()).then(|| v.iter().sum::<f32>() / v.len() as f32),
+                Averaging::Mean => {
+                    (!v.is_empty()).then(|| m(v.iter().sum::<f32>() / v.len() as f32))
+                }
                 Averaging::Median => {
                     v.sort_unstable_by(f32::total_cmp);
                     let mid = v.len() / 2;
                     match v.len() {
                         0 => None,
-                        n if n % 2 == 1 => Some(v[mid]),
-                        _ => Some(0.5 * (v[mid - 1] + v[mid])),
+                        n if n % 2 == 1 => Some(m(v[mid])),
+                        _ => Some(0.5 * (m(v[mid - 1]) + m(v[mid]))),
                     }
                 }
             };
-            out.position[axis] = avg.or(axes[axis].held());
+            out.position[axis] = avg.or(axes[axis].held().map(m));
         }
         out
     }
 
-    fn bits(p: &FilteredPosition) -> ([Option<u32>; 2], u16, [u16; 2], u16) {
-        (
-            p.position.map(|v| v.map(f32::to_bits)),
-            p.no_touch,
-            p.no_touch_axis,
-            p.rejected,
-        )
+    fn counts(p: &FilteredPosition) -> (u16, [u16; 2], u16) {
+        (p.no_touch, p.no_touch_axis, p.rejected)
     }
 
-    #[test]
-    fn one_pass_equals_the_sample_by_sample_chain_bit_for_bit() {
+    fn bits(p: &FilteredPosition) -> [Option<u32>; 2] {
+        p.position.map(|v| v.map(f32::to_bits))
+    }
+
+    /// Random periods of every length (some beyond SAMPLES_MAX, some with no touch at all),
+    /// with NaN, ±0, ±inf, out-of-range and far readings among a ball moving in whole
+    /// counts, as a 12-bit ADC reads it. `check` gets each period's samples and averaging.
+    fn random_periods(mut check: impl FnMut(Averaging, u16, &[[f32; 2]], usize)) {
         let mut s = 0x9e37_79b9u32;
         let mut next = move || {
             s = s.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
@@ -314,23 +341,15 @@ mod tests {
             4095.0,
             1.0,
         ];
-        let cal = PanelCalibration::paper();
         for (averaging, reacquire_after) in [
             (Averaging::Mean, 25),
             (Averaging::Median, 25),
             (Averaging::Mean, 0),
             (Averaging::Median, 3),
+            (Averaging::Mean, 2),
         ] {
-            let cfg = FilterConfig {
-                averaging,
-                reacquire_after,
-                ..FilterConfig::paper()
-            };
-            let mut fast = PanelFilter::new(cfg, cal);
-            let mut axes = fast.axes;
             let mut ball = [2048.0f32, 2048.0];
             for period in 0..300 {
-                // Periods of every length, some beyond SAMPLES_MAX, some with no touch at all.
                 let n = (next() % 140) as usize;
                 let raw: Vec<[f32; 2]> = (0..n)
                     .map(|_| {
@@ -347,10 +366,139 @@ mod tests {
                         sample
                     })
                     .collect();
-                let a = fast.filter_period(&raw);
-                let b = reference(cfg, cal, &mut axes, &raw);
-                assert_eq!(bits(&a), bits(&b), "{averaging:?}, period {period}");
+                check(averaging, reacquire_after, &raw, period);
             }
         }
+    }
+
+    fn config(averaging: Averaging, reacquire_after: u16) -> FilterConfig {
+        FilterConfig {
+            averaging,
+            reacquire_after,
+            ..FilterConfig::paper()
+        }
+    }
+
+    #[test]
+    fn one_pass_equals_the_sample_by_sample_chain_bit_for_bit() {
+        let cal = PanelCalibration::paper();
+        let mut state = None;
+        random_periods(|averaging, reacquire_after, raw, period| {
+            let cfg = config(averaging, reacquire_after);
+            if period == 0 {
+                let fast = PanelFilter::new(cfg, cal);
+                state = Some((fast, fast.axes));
+            }
+            let (fast, axes) = state.as_mut().unwrap();
+            let a = fast.filter_period(raw);
+            let b = reference(Domain::Counts, cfg, cal, axes, raw);
+            assert_eq!(counts(&a), counts(&b), "{averaging:?}, period {period}");
+            assert_eq!(bits(&a), bits(&b), "{averaging:?}, period {period}");
+        });
+    }
+
+    /// The chain in counts against the chain in metres it replaced. Jump decisions can differ
+    /// only for a reading within a few parts per million of the threshold, which whole counts
+    /// never are with the paper's thresholds (254.4 and 331.7 counts): the counts are equal.
+    /// The median is the same sample, so the same bits. The mean is rounded differently: to
+    /// first order, summing n counts of at most F and converting costs
+    /// (n + 2)·u·(F + |c₀|)·|s| (u = 2⁻²⁴), and so does converting n samples and summing
+    /// metres; the two differ by at most the sum, with slack for the second-order terms.
+    /// For the paper's 50 samples that is 3 µm, a twenty-fifth of a count.
+    #[test]
+    fn counts_match_the_chain_in_metres() {
+        let cal = PanelCalibration::paper();
+        let u = f32::EPSILON / 2.0;
+        let mut state = None;
+        let mut worst = [0.0f32; 2];
+        random_periods(|averaging, reacquire_after, raw, period| {
+            let cfg = config(averaging, reacquire_after);
+            if period == 0 {
+                let in_metres = JumpReject::new(cfg.jump_threshold_m, cfg.reacquire_after);
+                state = Some((PanelFilter::new(cfg, cal), [in_metres; 2]));
+            }
+            let (fast, axes) = state.as_mut().unwrap();
+            let a = fast.filter_period(raw);
+            let b = reference(Domain::Metres, cfg, cal, axes, raw);
+            assert_eq!(counts(&a), counts(&b), "{averaging:?}, period {period}");
+            let n = raw.len().min(SAMPLES_MAX) as f32;
+            for (axis, worst) in worst.iter_mut().enumerate() {
+                let (pa, pb) = (a.position[axis], b.position[axis]);
+                assert_eq!(pa.is_some(), pb.is_some());
+                let (Some(pa), Some(pb)) = (pa, pb) else {
+                    continue;
+                };
+                if averaging == Averaging::Median {
+                    assert_eq!(pa.to_bits(), pb.to_bits(), "period {period}");
+                    continue;
+                }
+                let scale = (cal.full_scale_counts + cal.count_at_centre[axis].abs())
+                    * cal.metres_per_count[axis].abs();
+                let bound = (2.0 * n + 6.0) * u * scale;
+                let diff = (pa - pb).abs();
+                assert!(
+                    diff <= bound,
+                    "{pa} vs {pb}: {diff} > {bound}, period {period}"
+                );
+                *worst = worst.max(diff / bound);
+            }
+        });
+        // Whole counts sum exactly, so the difference is far inside the bound.
+        assert!(worst[0] < 0.5 && worst[1] < 0.5, "{worst:?}");
+    }
+
+    /// Filters a first period that holds the ball at the centre, so that `period` runs in the
+    /// steady loop; returns the filter's counts of it and the x value it holds after it.
+    fn steady_period(reacquire_after: u16, period: &[[f32; 2]]) -> (FilteredPosition, f32) {
+        let cal = PanelCalibration::paper();
+        let mut f = PanelFilter::new(config(Averaging::Median, reacquire_after), cal);
+        f.filter_period(&[CENTRE; 5]);
+        let out = f.filter_period(period);
+        (out, f.filter_period(&[DROPOUT]).position[0].unwrap())
+    }
+
+    const CENTRE: [f32; 2] = [2048.0; 2];
+    const FAR: [f32; 2] = [3500.0, 2048.0];
+    const DROPOUT: [f32; 2] = [0.0; 2];
+
+    #[test]
+    fn a_common_sample_between_jumps_ends_their_streak() {
+        // Three far readings in a row are re-acquired; a good one between breaks the row.
+        let (out, held) = steady_period(3, &[FAR, FAR, CENTRE, FAR]);
+        assert_eq!((out.rejected, held), (3, 0.0));
+        let (out, held) = steady_period(3, &[FAR, FAR, FAR, FAR]);
+        assert_eq!(out.rejected, 2);
+        assert!(held > 0.1, "{held}");
+    }
+
+    #[test]
+    fn a_dropout_between_jumps_does_not_end_their_streak() {
+        // Re-acquired at the third far reading: the dropout is no reading at all.
+        let (out, held) = steady_period(3, &[FAR, FAR, DROPOUT, FAR]);
+        assert_eq!((out.rejected, out.no_touch), (2, 1));
+        assert!(held > 0.1, "{held}");
+        // A far reading while the other axis reads nothing continues the row as well.
+        let (out, held) = steady_period(3, &[FAR, FAR, [3500.0, 0.0], [2048.0, 0.0]]);
+        assert_eq!((out.rejected, out.no_touch), (3, 2));
+        assert!(held > 0.1, "{held}");
+    }
+
+    #[test]
+    fn the_streak_carries_over_into_the_next_period() {
+        let cal = PanelCalibration::paper();
+        let mut f = PanelFilter::new(config(Averaging::Mean, 3), cal);
+        f.filter_period(&[CENTRE; 5]);
+        assert_eq!(f.filter_period(&[CENTRE, FAR, FAR]).rejected, 2);
+        assert_eq!(f.filter_period(&[FAR, FAR]).rejected, 0);
+    }
+
+    #[test]
+    fn the_threshold_in_counts() {
+        assert_eq!(threshold_in_counts(0.02, 0.02 / 250.0), 250.0);
+        assert_eq!(threshold_in_counts(0.02, -0.02 / 250.0), 250.0);
+        // A zero scale puts every reading at 0 m: within any threshold but a negative one.
+        assert_eq!(threshold_in_counts(0.02, 0.0), f32::INFINITY);
+        assert!(threshold_in_counts(-0.02, 0.0).is_nan());
+        assert!(threshold_in_counts(f32::NAN, 1.0).is_nan());
     }
 }

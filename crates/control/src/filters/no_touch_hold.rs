@@ -21,8 +21,10 @@ pub struct TouchWindow {
 
 impl TouchWindow {
     pub fn new(full_scale_counts: f32) -> Self {
-        let limit = if full_scale_counts > 0.0 {
-            full_scale_counts.min(f32::MAX).to_bits()
+        let limit = if full_scale_counts > f32::MAX {
+            f32::MAX.to_bits()
+        } else if full_scale_counts > 0.0 {
+            full_scale_counts.to_bits()
         } else {
             0
         };
