@@ -5,7 +5,7 @@
 //! x⁻ = A x(k−1) + B u(k−1), x(k) = x⁻ + L (y(k) − C x⁻).
 
 use crate::config::{DiscreteModel, KalmanConfig};
-use crate::linalg::{add, all_finite, mat_vec, sub};
+use crate::linalg::{add, all_finite, is_decoupled, mat_vec, mat_vec_if, sub};
 
 /// The model's one-step prediction inside a Kalman step. The MPC's state disturbance
 /// ν(k) = x(k) − A x(k−1) − B u(k−1) (eq. 28) needs the same products, so the tick takes them
@@ -23,6 +23,9 @@ pub struct Kalman {
     model: DiscreteModel,
     config: KalmanConfig,
     state: Option<[f32; 4]>,
+    /// The model and the gain keep the axes apart (eq. 19, and so the design's L): the
+    /// products run by axis.
+    decoupled: bool,
 }
 
 impl Kalman {
@@ -31,6 +34,10 @@ impl Kalman {
             model,
             config,
             state: None,
+            decoupled: is_decoupled(&model.a)
+                && is_decoupled(&model.b)
+                && is_decoupled(&model.c)
+                && is_decoupled(&config.l),
         }
     }
 
@@ -61,15 +68,16 @@ impl Kalman {
             }
             return (self.state, None);
         };
-        let b_u = mat_vec(&self.model.b, &u_prev);
-        let x_pred = add(&mat_vec(&self.model.a, &x), &b_u);
-        let y_pred = mat_vec(&self.model.c, &x_pred);
+        let by_axis = self.decoupled;
+        let b_u = mat_vec_if(&self.model.b, &u_prev, by_axis);
+        let x_pred = add(&mat_vec_if(&self.model.a, &x, by_axis), &b_u);
+        let y_pred = mat_vec_if(&self.model.c, &x_pred, by_axis);
         // A missing axis contributes no innovation.
         let innovation = [
             y[0].map_or(0.0, |v| v - y_pred[0]),
             y[1].map_or(0.0, |v| v - y_pred[1]),
         ];
-        let x_new = add(&x_pred, &mat_vec(&self.config.l, &innovation));
+        let x_new = add(&x_pred, &mat_vec_if(&self.config.l, &innovation, by_axis));
         // A non-finite estimate (only from broken gains) restarts the filter rather than
         // poisoning every later tick.
         self.state = if all_finite(&x_new) {

@@ -3,12 +3,14 @@
 //! The firmware and the twin both call exactly [`ControlLoop::tick`].
 
 use crate::config::{ControllerGains, LoopConfig};
-use crate::controllers::mpc::{MpcInputs, explicit_move_given_bu, output_disturbance};
+use crate::controllers::mpc::{
+    MpcInputs, explicit_move_given_bu, law_is_decoupled, output_disturbance_if,
+};
 use crate::controllers::pid::PidState;
-use crate::controllers::state_feedback::state_feedback;
+use crate::controllers::state_feedback::state_feedback_if;
 use crate::filters::{FilteredPosition, PanelFilter, SAMPLES_MAX};
 use crate::kalman::Kalman;
-use crate::linalg::{mat_vec, sub};
+use crate::linalg::{is_decoupled, mat_vec, sub};
 use crate::projection::project_onto_constraints;
 use crate::pwm::compare_values;
 use crate::supervision::{LoopFlags, Supervisor};
@@ -42,6 +44,9 @@ pub struct ControlLoop {
     d_prev: [f32; 2],
     /// Servo-arm angles for [`ControllerGains::OpenLoop`].
     manual_u: [f32; 2],
+    /// The model's C and the controller's gains keep the axes apart (eq. 19): their
+    /// products run by axis (`linalg::mat_vec_decoupled`).
+    decoupled: bool,
     supervisor: Supervisor,
 }
 
@@ -56,6 +61,12 @@ impl ControlLoop {
             d_prev: [0.0; 2],
             manual_u: [0.0; 2],
             supervisor: Supervisor::default(),
+            decoupled: is_decoupled(&config.model.c)
+                && match &config.controller {
+                    ControllerGains::Mpc(law) => law_is_decoupled(law),
+                    ControllerGains::StateFeedback(g) => is_decoupled(&g.k),
+                    ControllerGains::Pid(_) | ControllerGains::OpenLoop => true,
+                },
         }
     }
 
@@ -130,7 +141,7 @@ impl ControlLoop {
                 self.absolute(target)
             }
             (ControllerGains::StateFeedback(g), Some(x)) => {
-                let target = state_feedback(g, &x, setpoint);
+                let target = state_feedback_if(g, &x, setpoint, self.decoupled);
                 self.absolute(target)
             }
             (ControllerGains::Mpc(law), Some(x)) => {
@@ -146,7 +157,9 @@ impl ControlLoop {
                     ),
                 };
                 let d = match measured {
-                    [Some(px), Some(py)] => output_disturbance(&cfg.model, &[px, py], &x),
+                    [Some(px), Some(py)] => {
+                        output_disturbance_if(&cfg.model, &[px, py], &x, self.decoupled)
+                    }
                     _ => self.d_prev,
                 };
                 self.d_prev = d;
@@ -161,6 +174,7 @@ impl ControlLoop {
                         setpoint,
                     },
                     &b_u,
+                    self.decoupled,
                 );
                 project_onto_constraints(du, self.u_prev, &cfg.constraints)
             }

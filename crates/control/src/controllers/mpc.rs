@@ -7,7 +7,7 @@
 //!   law collapses to Δu = K_sp (y_sp − d) − K_x x − K_v (B u(k−1) + ν).
 
 use crate::config::{DiscreteModel, MpcLaw, MpcLiteral, MpcReduced};
-use crate::linalg::{add, mat_vec, sub};
+use crate::linalg::{add, is_decoupled, mat_vec, mat_vec_if, sub};
 
 /// Inputs of eq. 34 at instant k.
 #[derive(Clone, Copy, Debug)]
@@ -26,33 +26,55 @@ pub struct MpcInputs {
 
 /// The output disturbance d(k) = y(k) − C x(k) (eq. 29).
 pub fn output_disturbance(model: &DiscreteModel, y: &[f32; 2], x: &[f32; 4]) -> [f32; 2] {
-    sub(y, &mat_vec(&model.c, x))
+    output_disturbance_if(model, y, x, false)
+}
+
+/// [`output_disturbance`], by axis when `decoupled` (C then must be).
+pub(crate) fn output_disturbance_if(
+    model: &DiscreteModel,
+    y: &[f32; 2],
+    x: &[f32; 4],
+    decoupled: bool,
+) -> [f32; 2] {
+    sub(y, &mat_vec_if(&model.c, x, decoupled))
+}
+
+/// Whether the law's gains keep the axes apart, so that [`explicit_move_given_bu`] may
+/// multiply them by axis (the literal law is always multiplied in full).
+pub fn law_is_decoupled(law: &MpcLaw) -> bool {
+    match law {
+        MpcLaw::Reduced(r) => is_decoupled(&r.k_sp) && is_decoupled(&r.k_x) && is_decoupled(&r.k_v),
+        MpcLaw::Literal(_) => true,
+    }
 }
 
 /// The unconstrained first move Δu(k|k) of eq. 34.
 pub fn explicit_move(law: &MpcLaw, model: &DiscreteModel, inp: &MpcInputs) -> [f32; 2] {
-    explicit_move_given_bu(law, model, inp, &mat_vec(&model.b, &inp.u_prev))
+    explicit_move_given_bu(law, model, inp, &mat_vec(&model.b, &inp.u_prev), false)
 }
 
-/// [`explicit_move`] given B u(k−1), which the tick takes from the Kalman prediction.
+/// [`explicit_move`] given B u(k−1), which the tick takes from the Kalman prediction; the
+/// reduced law's products by axis when `decoupled` ([`law_is_decoupled`] and C decoupled).
 pub fn explicit_move_given_bu(
     law: &MpcLaw,
     model: &DiscreteModel,
     inp: &MpcInputs,
     b_u: &[f32; 4],
+    decoupled: bool,
 ) -> [f32; 2] {
     // V (B u(k−1) + ν(k)) in eq. 34.
     let w = add(b_u, &inp.state_disturbance);
     match law {
-        MpcLaw::Reduced(r) => reduced_move(r, inp, &w),
+        MpcLaw::Reduced(r) => reduced_move(r, inp, &w, decoupled),
         MpcLaw::Literal(l) => literal_move(l, model, inp, &w),
     }
 }
 
-fn reduced_move(r: &MpcReduced, inp: &MpcInputs, w: &[f32; 4]) -> [f32; 2] {
-    let target = mat_vec(&r.k_sp, &sub(&inp.setpoint, &inp.output_disturbance));
-    let free_x = mat_vec(&r.k_x, &inp.x);
-    let free_v = mat_vec(&r.k_v, w);
+fn reduced_move(r: &MpcReduced, inp: &MpcInputs, w: &[f32; 4], by_axis: bool) -> [f32; 2] {
+    let error = sub(&inp.setpoint, &inp.output_disturbance);
+    let target = mat_vec_if(&r.k_sp, &error, by_axis);
+    let free_x = mat_vec_if(&r.k_x, &inp.x, by_axis);
+    let free_v = mat_vec_if(&r.k_v, w, by_axis);
     [
         target[0] - free_x[0] - free_v[0],
         target[1] - free_x[1] - free_v[1],

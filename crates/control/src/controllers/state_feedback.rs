@@ -2,7 +2,7 @@
 //! (eq. 40-42 give K for LQR1-3).
 
 use crate::config::StateFeedbackGains;
-use crate::linalg::mat_vec;
+use crate::linalg::mat_vec_if;
 
 /// Servo-arm angles [ϕ, θ] in rad, before projection.
 pub fn state_feedback(
@@ -10,13 +10,23 @@ pub fn state_feedback(
     estimate: &[f32; 4],
     setpoint: [f32; 2],
 ) -> [f32; 2] {
+    state_feedback_if(gains, estimate, setpoint, false)
+}
+
+/// [`state_feedback`], by axis when `decoupled` (K then must be).
+pub(crate) fn state_feedback_if(
+    gains: &StateFeedbackGains,
+    estimate: &[f32; 4],
+    setpoint: [f32; 2],
+    decoupled: bool,
+) -> [f32; 2] {
     let err = [
         estimate[0] - setpoint[0],
         estimate[1],
         estimate[2] - setpoint[1],
         estimate[3],
     ];
-    let ku = mat_vec(&gains.k, &err);
+    let ku = mat_vec_if(&gains.k, &err, decoupled);
     [-ku[0], -ku[1]]
 }
 
