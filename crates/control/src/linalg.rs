@@ -92,7 +92,9 @@ pub fn sub<const N: usize>(a: &[f32; N], b: &[f32; N]) -> [f32; N] {
 /// True when every element is finite.
 #[inline]
 pub fn all_finite(v: &[f32]) -> bool {
-    v.iter().all(|x| x.is_finite())
+    // 0·v is ±0 for a finite v and NaN for ±inf and NaN, so the sum is 0 exactly when all
+    // are finite: one comparison instead of one per element.
+    v.iter().fold(0.0f32, |s, &x| s + 0.0 * x) == 0.0
 }
 
 #[cfg(test)]
@@ -153,6 +155,25 @@ mod tests {
                         "{f} {d}"
                     );
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn all_finite_sees_every_non_finite_value() {
+        assert!(all_finite(&[]));
+        assert!(all_finite(&[
+            1.0,
+            -0.0,
+            f32::MAX,
+            -f32::MAX,
+            f32::MIN_POSITIVE
+        ]));
+        for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+            for i in 0..4 {
+                let mut v = [1.0f32, -2.0, 0.0, 3e38];
+                v[i] = bad;
+                assert!(!all_finite(&v), "{v:?}");
             }
         }
     }

@@ -10,8 +10,13 @@ pub fn compare_values(u: [f32; 2], pwm: &PwmScaling) -> [u16; 2] {
     for n in 0..2 {
         let ticks = u[n] * pwm.ticks_per_degree * (180.0 / core::f32::consts::PI) + pwm.offset[n];
         // `as` saturates (NaN → 0), so any input lands inside [min, max] after the clamp.
-        let ticks = ticks as u16;
-        out[n] = ticks.max(pwm.min_ticks[n]).min(pwm.max_ticks[n]);
+        // In u32: the FPU converts to 32 bits, saturating the same way, in one instruction
+        // (the 16-bit conversion takes a dozen), and since max ≤ u16::MAX the clamp gives
+        // what it gives after `as u16`.
+        let ticks = (ticks as u32)
+            .max(u32::from(pwm.min_ticks[n]))
+            .min(u32::from(pwm.max_ticks[n]));
+        out[n] = ticks as u16;
     }
     out
 }
@@ -52,6 +57,25 @@ mod tests {
                     c[n] >= p.min_ticks[n] && c[n] <= p.max_ticks[n],
                     "{u} → {c:?}"
                 );
+            }
+        }
+    }
+
+    #[test]
+    fn clamping_in_u32_is_clamping_after_the_16_bit_conversion() {
+        let specials = [
+            f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            -0.5,
+            65535.9,
+            65536.0,
+        ];
+        let ramp = (-20_000..20_000).map(|i| i as f32 * 3.7);
+        for t in specials.into_iter().chain(ramp) {
+            for (lo, hi) in [(900, 1300), (0, u16::MAX), (1300, 900), (70, 70)] {
+                let in_u32 = (t as u32).max(u32::from(lo)).min(u32::from(hi)) as u16;
+                assert_eq!(in_u32, (t as u16).max(lo).min(hi), "{t} in {lo}..{hi}");
             }
         }
     }

@@ -186,11 +186,18 @@ fn steady<A: Averager>(
             }
             // A dropout (the films do not touch): both axes hold.
             [false, false] => dropouts += 1,
-            // A no-touch on one axis only, or a jump.
-            _ => {
+            // The rare samples, out of line on the filters in memory: a jump on some axis,
+            [true, true] => {
                 write_back(axes, [x, y], both_accepted);
                 both_accepted = false;
-                rare_sample([cx, cy], touched, axes, out);
+                out.rejected += u16::from(jump_sample([cx, cy], axes));
+                (x, y) = (axes[0].last(), axes[1].last());
+            }
+            // or a touch on one axis only.
+            [x_touched, _] => {
+                write_back(axes, [x, y], both_accepted);
+                both_accepted = false;
+                one_axis_sample([cx, cy], x_touched, axes, out);
                 (x, y) = (axes[0].last(), axes[1].last());
             }
         }
@@ -218,26 +225,32 @@ fn write_back(axes: &mut [JumpReject; 2], held: [f32; 2], both_accepted: bool) {
     }
 }
 
-/// A sample with a no-touch on one axis only or a jump on some axis: rare, so out of the
-/// loop, on the filters in memory.
+/// A sample with a touch on both axes and a jump on some axis: rare, so out of the loop,
+/// on the filters in memory. Returns whether either axis rejected it.
 #[cold]
 #[inline(never)]
-fn rare_sample(
+fn jump_sample(sample: [f32; 2], axes: &mut [JumpReject; 2]) -> bool {
+    let [x, y] = axes;
+    let rejected_x = x.offer_after_first(sample[0]) == Verdict::Rejected;
+    let rejected_y = y.offer_after_first(sample[1]) == Verdict::Rejected;
+    rejected_x || rejected_y
+}
+
+/// A sample with a touch on one axis only (`x_touched`, or else y): rare, so out of the loop,
+/// on the filters in memory.
+#[cold]
+#[inline(never)]
+fn one_axis_sample(
     sample: [f32; 2],
-    touched: [bool; 2],
+    x_touched: bool,
     axes: &mut [JumpReject; 2],
     out: &mut FilteredPosition,
 ) {
-    let mut jumped = false;
-    for (axis, filter) in axes.iter_mut().enumerate() {
-        if touched[axis] {
-            jumped |= filter.offer_after_first(sample[axis]) == Verdict::Rejected;
-        } else {
-            out.no_touch_axis[axis] += 1;
-        }
-    }
-    out.no_touch += u16::from(!(touched[0] && touched[1]));
-    out.rejected += u16::from(jumped);
+    let (axis, other) = if x_touched { (0, 1) } else { (1, 0) };
+    let rejected = axes[axis].offer_after_first(sample[axis]) == Verdict::Rejected;
+    out.no_touch += 1;
+    out.no_touch_axis[other] += 1;
+    out.rejected += u16::from(rejected);
 }
 
 #[cfg(test)]
