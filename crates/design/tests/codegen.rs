@@ -61,6 +61,8 @@ fn numbers(c: &LoopConfig) -> Vec<f32> {
     v.extend(c.pwm.offset);
     v.extend(c.pwm.min_ticks.map(f32::from));
     v.extend(c.pwm.max_ticks.map(f32::from));
+    v.push(f32::from(c.supervision.level_after_unseen_periods));
+    v.push(f32::from(c.supervision.dead_axis_after_periods));
     v
 }
 
