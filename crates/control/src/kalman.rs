@@ -23,9 +23,6 @@ pub struct Kalman {
     model: DiscreteModel,
     config: KalmanConfig,
     state: Option<[f32; 4]>,
-    /// The model and the gain keep the axes apart (eq. 19, and so the design's L): the
-    /// products run by axis.
-    decoupled: bool,
 }
 
 impl Kalman {
@@ -34,11 +31,16 @@ impl Kalman {
             model,
             config,
             state: None,
-            decoupled: is_decoupled(&model.a)
-                && is_decoupled(&model.b)
-                && is_decoupled(&model.c)
-                && is_decoupled(&config.l),
         }
+    }
+
+    /// Whether the model and the gain keep the axes apart (eq. 19, and so the designed L), so
+    /// that [`Self::step_predicted`] may multiply by axis.
+    pub fn is_decoupled(model: &DiscreteModel, config: &KalmanConfig) -> bool {
+        is_decoupled(&model.a)
+            && is_decoupled(&model.b)
+            && is_decoupled(&model.c)
+            && is_decoupled(&config.l)
     }
 
     /// The estimate [x, ẋ, y, ẏ], or `None` before the first measurement.
@@ -51,15 +53,18 @@ impl Kalman {
     /// measurement per axis (`None` on an axis that had no good sample: predict only).
     /// Returns the estimate.
     pub fn step(&mut self, u_prev: [f32; 2], y: [Option<f32>; 2]) -> Option<[f32; 4]> {
-        self.step_predicted(u_prev, y).0
+        self.step_predicted(u_prev, y, false).0
     }
 
     /// [`Self::step`], also returning the prediction it corrected (`None` when the filter
-    /// started this step and so predicted nothing).
+    /// started this step and so predicted nothing); the products by axis when `by_axis`
+    /// ([`Self::is_decoupled`] must hold). The caller keeps that flag: a flag in the filter
+    /// itself kept the firmware from building its loop state in place.
     pub fn step_predicted(
         &mut self,
         u_prev: [f32; 2],
         y: [Option<f32>; 2],
+        by_axis: bool,
     ) -> (Option<[f32; 4]>, Option<Prediction>) {
         let Some(x) = self.state else {
             // Start at the first complete measurement, at rest.
@@ -68,7 +73,6 @@ impl Kalman {
             }
             return (self.state, None);
         };
-        let by_axis = self.decoupled;
         let b_u = mat_vec_if(&self.model.b, &u_prev, by_axis);
         let x_pred = add(&mat_vec_if(&self.model.a, &x, by_axis), &b_u);
         let y_pred = mat_vec_if(&self.model.c, &x_pred, by_axis);

@@ -44,8 +44,8 @@ pub struct ControlLoop {
     d_prev: [f32; 2],
     /// Servo-arm angles for [`ControllerGains::OpenLoop`].
     manual_u: [f32; 2],
-    /// The model's C and the controller's gains keep the axes apart (eq. 19): their
-    /// products run by axis (`linalg::mat_vec_decoupled`).
+    /// The model, the Kalman gain and the controller's gains keep the axes apart (eq. 19):
+    /// their products run by axis (`linalg::mat_vec_decoupled`).
     decoupled: bool,
     supervisor: Supervisor,
 }
@@ -61,7 +61,7 @@ impl ControlLoop {
             d_prev: [0.0; 2],
             manual_u: [0.0; 2],
             supervisor: Supervisor::default(),
-            decoupled: is_decoupled(&config.model.c)
+            decoupled: Kalman::is_decoupled(&config.model, &config.kalman)
                 && match &config.controller {
                     ControllerGains::Mpc(law) => law_is_decoupled(law),
                     ControllerGains::StateFeedback(g) => is_decoupled(&g.k),
@@ -112,7 +112,8 @@ impl ControlLoop {
         let (estimate, prediction) = if flags.ball_lost {
             (None, None)
         } else {
-            self.kalman.step_predicted(self.u_prev, measured)
+            self.kalman
+                .step_predicted(self.u_prev, measured, self.decoupled)
         };
         let cfg = &self.config;
         let setpoint = [finite_or(setpoint[0], 0.0), finite_or(setpoint[1], 0.0)];
