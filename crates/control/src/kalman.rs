@@ -5,7 +5,18 @@
 //! x⁻ = A x(k−1) + B u(k−1), x(k) = x⁻ + L (y(k) − C x⁻).
 
 use crate::config::{DiscreteModel, KalmanConfig};
-use crate::linalg::{add, all_finite, mat_vec, sub};
+use crate::linalg::{add, all_finite, is_decoupled, mat_vec, mat_vec_if, sub};
+
+/// The model's one-step prediction inside a Kalman step. The MPC's state disturbance
+/// ν(k) = x(k) − A x(k−1) − B u(k−1) (eq. 28) needs the same products, so the tick takes them
+/// from here rather than computing them twice.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Prediction {
+    /// B u(k−1).
+    pub b_u: [f32; 4],
+    /// x⁻ = A x(k−1) + B u(k−1).
+    pub x: [f32; 4],
+}
 
 #[derive(Clone, Copy, Debug)]
 pub struct Kalman {
@@ -23,6 +34,15 @@ impl Kalman {
         }
     }
 
+    /// Whether the model and the gain keep the axes apart (eq. 19, and so the designed L), so
+    /// that [`Self::step_predicted`] may multiply by axis.
+    pub fn is_decoupled(model: &DiscreteModel, config: &KalmanConfig) -> bool {
+        is_decoupled(&model.a)
+            && is_decoupled(&model.b)
+            && is_decoupled(&model.c)
+            && is_decoupled(&config.l)
+    }
+
     /// The estimate [x, ẋ, y, ẏ], or `None` before the first measurement.
     #[inline]
     pub fn state(&self) -> Option<[f32; 4]> {
@@ -33,24 +53,35 @@ impl Kalman {
     /// measurement per axis (`None` on an axis that had no good sample: predict only).
     /// Returns the estimate.
     pub fn step(&mut self, u_prev: [f32; 2], y: [Option<f32>; 2]) -> Option<[f32; 4]> {
+        self.step_predicted(u_prev, y, false).0
+    }
+
+    /// [`Self::step`], also returning the prediction it corrected (`None` when the filter
+    /// started this step and so predicted nothing); the products by axis when `by_axis`
+    /// ([`Self::is_decoupled`] must hold). The caller keeps that flag: a flag in the filter
+    /// itself kept the firmware from building its loop state in place.
+    pub fn step_predicted(
+        &mut self,
+        u_prev: [f32; 2],
+        y: [Option<f32>; 2],
+        by_axis: bool,
+    ) -> (Option<[f32; 4]>, Option<Prediction>) {
         let Some(x) = self.state else {
             // Start at the first complete measurement, at rest.
             if let [Some(px), Some(py)] = y {
                 self.state = Some([px, 0.0, py, 0.0]);
             }
-            return self.state;
+            return (self.state, None);
         };
-        let x_pred = add(
-            &mat_vec(&self.model.a, &x),
-            &mat_vec(&self.model.b, &u_prev),
-        );
-        let y_pred = mat_vec(&self.model.c, &x_pred);
+        let b_u = mat_vec_if(&self.model.b, &u_prev, by_axis);
+        let x_pred = add(&mat_vec_if(&self.model.a, &x, by_axis), &b_u);
+        let y_pred = mat_vec_if(&self.model.c, &x_pred, by_axis);
         // A missing axis contributes no innovation.
         let innovation = [
             y[0].map_or(0.0, |v| v - y_pred[0]),
             y[1].map_or(0.0, |v| v - y_pred[1]),
         ];
-        let x_new = add(&x_pred, &mat_vec(&self.config.l, &innovation));
+        let x_new = add(&x_pred, &mat_vec_if(&self.config.l, &innovation, by_axis));
         // A non-finite estimate (only from broken gains) restarts the filter rather than
         // poisoning every later tick.
         self.state = if all_finite(&x_new) {
@@ -58,7 +89,7 @@ impl Kalman {
         } else {
             None
         };
-        self.state
+        (self.state, Some(Prediction { b_u, x: x_pred }))
     }
 
     /// The state disturbance ν(k) = x(k) − A x(k−1) − B u(k−1) (eq. 28).
