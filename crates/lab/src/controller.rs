@@ -110,6 +110,7 @@ pub fn design_options(scene: &Scene) -> DesignOptions {
             min_ticks: scene.pwm.min_ticks,
             max_ticks: scene.pwm.max_ticks,
         }),
+        supervision: None,
     }
 }
 
