@@ -42,7 +42,10 @@ fn recorded_apexes(h_mm: f64, e: f64, dt_s: f64) -> Vec<f64> {
         &scene,
         None,
         Backend::Sil,
-        RunOptions { physics_rate: true },
+        RunOptions {
+            physics_rate: true,
+            ..RunOptions::default()
+        },
     )
     .unwrap();
     assert_eq!(r.end.as_str(), "completed");

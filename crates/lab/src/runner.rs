@@ -12,6 +12,7 @@ use ballplate_control::filters::no_touch_hold::is_touch;
 use ballplate_control::{ControlLoop, TickOutput};
 use ballplate_twin::{Plant, RunEnd, StepSample};
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 /// How a run ended.
@@ -19,6 +20,8 @@ use std::time::Instant;
 pub enum End {
     Completed,
     Plant(RunEnd),
+    /// Stopped from outside ([`RunOptions::stop`]) before the scene's duration.
+    Interrupted,
 }
 
 impl End {
@@ -26,6 +29,7 @@ impl End {
         match self {
             End::Completed => "completed",
             End::Plant(e) => e.as_str(),
+            End::Interrupted => "interrupted",
         }
     }
 }
@@ -47,10 +51,13 @@ pub struct RunResult {
 }
 
 /// What a run keeps besides its 20 Hz trace.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default)]
 pub struct RunOptions {
     /// Keep a [`StepSample`] of every physics step (high-rate recording).
     pub physics_rate: bool,
+    /// Read before every control period: once true, the run ends as [`End::Interrupted`]
+    /// (the command line sets it on Ctrl-C, so a long run stops within one period).
+    pub stop: Option<&'static AtomicBool>,
 }
 
 /// Where the controller runs.
@@ -141,6 +148,10 @@ pub fn run_with(
     let mut end = End::Completed;
 
     for k in 0..periods {
+        if options.stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
+            end = End::Interrupted;
+            break;
+        }
         let t = k as f64 * ts;
         let setpoint = scene.setpoints.at(t);
         if let Some(u) = open_loop.as_ref().map(|s| s.at(t)) {
