@@ -34,5 +34,94 @@ fn write_and_rename(partial: &Path, path: &Path, bytes: &[u8]) -> Result<(), Str
     file.sync_all()
         .map_err(|e| format!("cannot sync {}: {e}", partial.display()))?;
     drop(file);
-    fs::rename(partial, path).map_err(|e| format!("cannot rename {}: {e}", partial.display()))
+    fs::rename(partial, path).map_err(|e| format!("cannot rename {}: {e}", partial.display()))?;
+    // The rename itself lives in the folder: synced too, so after a power cut the name is the
+    // new file or the old one. Best effort: some file systems refuse to sync a folder.
+    if let Ok(dir) = fs::File::open(folder_of(path)) {
+        let _ = dir.sync_all();
+    }
+    Ok(())
+}
+
+/// The folder a path's file lives in (`.` for a bare file name).
+pub fn folder_of(path: &Path) -> &Path {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    }
+}
+
+/// Proves that `dir` takes a new file: a small one is created, written, synced and removed.
+/// The error names what failed (a read-only file system, a full disk, missing permission), so
+/// a command can refuse its output folder before it does any work.
+pub fn probe_folder(dir: &Path) -> Result<(), std::io::Error> {
+    // The process id keeps two commands probing one folder (shards of a sweep) apart.
+    let probe = dir.join(format!(".ballplate-probe-{}", std::process::id()));
+    let result = fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&probe)
+        .and_then(|mut f| {
+            // A whole block of data, not an empty file: a full disk still creates empty files.
+            f.write_all(&[0u8; 4096])?;
+            f.sync_all()
+        });
+    match result {
+        Ok(()) => fs::remove_file(&probe),
+        Err(e) => {
+            let _ = fs::remove_file(&probe);
+            Err(e)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scratch(name: &str) -> PathBuf {
+        let dir =
+            std::env::temp_dir().join(format!("ballplate-atomic-{}-{name}", std::process::id()));
+        let _ = fs::remove_dir_all(&dir);
+        fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    #[test]
+    fn a_written_file_has_its_bytes_and_no_partial_beside_it() {
+        let dir = scratch("write");
+        let path = dir.join("a.csv");
+        fs::write(&path, b"old").unwrap();
+        write_atomically(&path, b"new bytes").unwrap();
+        assert_eq!(fs::read(&path).unwrap(), b"new bytes");
+        let names: Vec<_> = fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names, ["a.csv"]);
+    }
+
+    #[test]
+    fn a_failed_write_leaves_the_old_file_and_no_partial() {
+        let dir = scratch("fail");
+        let path = dir.join("a.csv");
+        fs::write(&path, b"old").unwrap();
+        // A folder where the partial would go: its creation fails.
+        fs::create_dir(partial_path(&path)).unwrap();
+        let e = write_atomically(&path, b"new").unwrap_err();
+        assert!(e.contains("a.csv.partial"), "{e}");
+        assert_eq!(fs::read(&path).unwrap(), b"old");
+    }
+
+    #[test]
+    fn the_probe_leaves_nothing_and_names_why_it_fails() {
+        let dir = scratch("probe");
+        probe_folder(&dir).unwrap();
+        assert_eq!(fs::read_dir(&dir).unwrap().count(), 0);
+        // A folder under a regular file cannot exist (even for root).
+        let file = dir.join("file");
+        fs::write(&file, b"").unwrap();
+        let e = probe_folder(&file.join("sub")).unwrap_err();
+        assert_eq!(e.kind(), std::io::ErrorKind::NotADirectory, "{e}");
+    }
 }

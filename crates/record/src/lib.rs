@@ -14,7 +14,7 @@ pub mod high_rate;
 pub mod readback;
 pub mod rrd;
 
-pub use atomic::partial_path;
+pub use atomic::{folder_of, partial_path, probe_folder, write_atomically};
 pub use csv::{CSV_HEADER, write_csv};
 pub use error::RecordError;
 pub use geometry::{Geometry, RunMeta};
