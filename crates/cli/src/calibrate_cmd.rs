@@ -3,7 +3,7 @@
 //! `DIR/report.md` and `DIR/report.json`.
 
 use crate::Failure;
-use crate::output::write_atomically;
+use crate::output::{ready_dir, write_atomically};
 use ballplate_lab::calibrate::{self, Calibration, Progress, report::Report};
 use ballplate_lab::overrides::Override;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -21,22 +21,8 @@ pub fn run(
     base: &[Override],
 ) -> Result<(), Failure> {
     let cal = Calibration::load(path, base).map_err(|e| Failure::input(e.0))?;
-    // Refuse an unusable output folder before any physics runs.
-    std::fs::create_dir_all(out).map_err(|e| {
-        Failure::input(format!(
-            "{}: cannot create the output folder: {e}",
-            out.display()
-        ))
-    })?;
-    let probe = out.join(".ballplate-write-test");
-    std::fs::write(&probe, b"")
-        .and_then(|()| std::fs::remove_file(&probe))
-        .map_err(|e| {
-            Failure::input(format!(
-                "{}: cannot write into the output folder: {e}",
-                out.display()
-            ))
-        })?;
+    // Refuse an unusable output folder (unwritable, full) before any physics runs.
+    ready_dir(out)?;
 
     let planned = calibrate::planned_evaluations(&cal);
     let bar = ProgressBar::new(planned as u64);

@@ -1,9 +1,12 @@
 //! `ballplate`: design the paper's controllers, run scenes on the twin, replay the paper.
 //!
-//! Exit codes: 0 success, 2 bad input (scene, arguments), 1 anything else.
+//! Exit codes: 0 success, 2 bad input (scene, arguments, an output place that cannot be
+//! written), 1 anything else; `run`, `replay` and `sweep` stopped by SIGINT or SIGTERM exit
+//! with 130 or 143 after keeping what finished (`interrupt.rs`).
 
 mod calibrate_cmd;
 mod design_cmd;
+mod interrupt;
 mod output;
 mod paper;
 mod parallel;
@@ -276,6 +279,13 @@ fn main() -> ExitCode {
             return ExitCode::SUCCESS;
         }
     };
+    if matches!(
+        cli.command,
+        Command::Run { .. } | Command::Replay { .. } | Command::Sweep { .. }
+    ) {
+        // Still one thread: the handlers are in place before any worker starts.
+        interrupt::install();
+    }
     let result = match cli.command {
         Command::Design {
             target,

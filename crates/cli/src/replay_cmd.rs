@@ -1,16 +1,16 @@
 //! `ballplate replay [--out DIR] [--json] [--set KEY=VALUE]...`: every paper figure scene on
 //! the twin, Tables 3 and 4 side by side with the paper, and a verdict per figure. `--set`
 //! replays the paper on a variant of the shared lab (another rolling resistance, servo, panel
-//! or metric band), the same change in every scene.
+//! or metric band), the same change in every scene. Stopped by Ctrl-C or SIGTERM, it keeps
+//! the scenes already written and says which in one line (`interrupt.rs`).
 
-use crate::Failure;
 use crate::paper::{self, PaperRow};
-use crate::parallel;
 use crate::run_cmd::{run_json, write_outputs};
+use crate::{Failure, interrupt, output, parallel};
 use ballplate_lab::metrics::Metrics;
 use ballplate_lab::overrides::{Override, load_scene, parse_scene};
 use ballplate_lab::verdict::{Verdict, verdicts};
-use ballplate_lab::{RunResult, Scene};
+use ballplate_lab::{Backend, End, RunOptions, RunResult, Scene};
 use serde_json::json;
 use std::path::{Path, PathBuf};
 
@@ -31,18 +31,41 @@ pub fn run(
         )));
     }
     let scenes = load_scenes(scenes_dir, overrides)?;
-    std::fs::create_dir_all(out).map_err(|e| {
-        Failure::input(format!(
-            "{}: cannot create the output folder: {e}",
-            out.display()
-        ))
-    })?;
-    let results = parallel::map(&scenes, jobs, "scenes", |(stem, scene)| {
+    output::ready_dir(out)?;
+    let results = parallel::map_until_stop(&scenes, jobs, "scenes", |(stem, scene)| {
         run_one(stem, scene, out, plots)
     })?;
     let mut runs = Vec::new();
-    for r in results {
-        runs.push(r?);
+    let (mut kept, mut cut, mut not_started) = (Vec::new(), Vec::new(), Vec::new());
+    for ((stem, _), r) in scenes.iter().zip(results) {
+        match r {
+            None => not_started.push(stem.as_str()),
+            Some(r) => match r? {
+                Some(r) => {
+                    kept.push(stem.as_str());
+                    runs.push(r);
+                }
+                None => cut.push(stem.as_str()),
+            },
+        }
+    }
+    if !cut.is_empty() || !not_started.is_empty() {
+        let mut m = format!(
+            "kept {} of {} scenes in {}",
+            kept.len(),
+            scenes.len(),
+            out.display()
+        );
+        if !kept.is_empty() {
+            m.push_str(&format!(" ({})", kept.join(", ")));
+        }
+        if !cut.is_empty() {
+            m.push_str(&format!("; cut short, not written: {}", cut.join(", ")));
+        }
+        if !not_started.is_empty() {
+            m.push_str(&format!("; not started: {}", not_started.join(", ")));
+        }
+        return Err(interrupt::failure(m));
     }
 
     let named: Vec<(String, Metrics)> = runs
@@ -132,8 +155,24 @@ fn scores(runs: &[RunResult], verdicts: &[Verdict]) -> Scores {
     }
 }
 
-fn run_one(stem: &str, scene: &Scene, out: &Path, plots: bool) -> Result<RunResult, Failure> {
-    let r = ballplate_lab::run(scene, None).map_err(|e| Failure::input(format!("{stem}: {e}")))?;
+/// Runs one scene and writes its files; `None` when a stop cut the run short (nothing written:
+/// a cut run's files would look like a whole run's).
+fn run_one(
+    stem: &str,
+    scene: &Scene,
+    out: &Path,
+    plots: bool,
+) -> Result<Option<RunResult>, Failure> {
+    let options = RunOptions {
+        stop: Some(&interrupt::STOP),
+        ..RunOptions::default()
+    };
+    let r = ballplate_lab::run_with(scene, None, Backend::Sil, options)
+        .map_err(|e| Failure::input(format!("{stem}: {e}")))?;
+    if r.end == End::Interrupted {
+        return Ok(None);
+    }
+    // A finished run is written whole, even if a stop comes meanwhile: it takes milliseconds.
     let rrd = out.join(format!("{stem}.rrd"));
     let csv = out.join(format!("{stem}.csv"));
     write_outputs(scene, &r, Some(&rrd), Some(&csv))?;
@@ -142,7 +181,7 @@ fn run_one(stem: &str, scene: &Scene, out: &Path, plots: bool) -> Result<RunResu
         ballplate_plot::plot_runs(&[&csv], &out.join(format!("{stem}.png")))
             .map_err(|e| Failure::other(e.to_string()))?;
     }
-    Ok(r)
+    Ok(Some(r))
 }
 
 /// The paper scenes, from `dir` or the built-in copies, in figure order.

@@ -1,9 +1,10 @@
 //! `ballplate run <scene.toml> [--set KEY=VALUE]... [--rrd FILE] [--csv FILE] [--seed N]
 //! [--rate control|physics] [--json] [--pil]` and `ballplate check <scene.toml> [--set KEY=VALUE]...`.
 
-use crate::Failure;
+use crate::output::ready_file;
+use crate::{Failure, interrupt};
 use ballplate_lab::overrides::{Override, load_scene};
-use ballplate_lab::{Backend, RunOptions, RunResult, Scene};
+use ballplate_lab::{Backend, End, RunOptions, RunResult, Scene};
 use ballplate_record::{Geometry, RunMeta, write_csv, write_rrd_with_steps};
 use serde_json::{Value, json};
 use std::path::Path;
@@ -38,17 +39,35 @@ pub fn run(
     pil: bool,
 ) -> Result<(), Failure> {
     let scene = load_scene(path, overrides).map_err(|e| Failure::input(e.0))?;
+    // An output that cannot be written is refused before the physics, not after it.
+    let files: Vec<&Path> = [outputs.rrd, outputs.csv].into_iter().flatten().collect();
+    for f in &files {
+        ready_file(f)?;
+    }
     let options = RunOptions {
         physics_rate: outputs.physics_rate,
+        stop: Some(&interrupt::STOP),
     };
     let result = if pil {
         let elf = ballplate_lab::pil::default_elf();
-        ballplate_lab::run_with(&scene, seed, Backend::Pil { elf: &elf }, options)
-            .map_err(|e| Failure::other(format!("{} --pil: {e}", path.display())))?
+        ballplate_lab::run_with(&scene, seed, Backend::Pil { elf: &elf }, options).map_err(|e| {
+            // Ctrl-C on a terminal reaches QEMU too, which then ends the run with an error.
+            if interrupt::requested() {
+                interrupted(path, None, &files)
+            } else {
+                Failure::other(format!("{} --pil: {e}", path.display()))
+            }
+        })?
     } else {
         ballplate_lab::run_with(&scene, seed, Backend::Sil, options)
             .map_err(|e| Failure::input(format!("{}: {e}", path.display())))?
     };
+    // A run cut short is not written: its files would look like a whole run's. A run that
+    // ended before the stop is kept as usual.
+    if result.end == End::Interrupted {
+        let at = format!("{:.2} s of {} s", result.duration_s, scene.duration_s);
+        return Err(interrupted(path, Some(&at), &files));
+    }
     write_outputs(&scene, &result, outputs.rrd, outputs.csv)?;
     if json {
         println!(
@@ -59,6 +78,19 @@ pub fn run(
         print_summary(&result);
     }
     Ok(())
+}
+
+/// The one line of a run stopped at `at` (simulated time), naming the files not written.
+fn interrupted(path: &Path, at: Option<&str>, files: &[&Path]) -> Failure {
+    let mut m = format!("{} stopped", path.display());
+    if let Some(at) = at {
+        m.push_str(&format!(" at {at}"));
+    }
+    if !files.is_empty() {
+        let names: Vec<String> = files.iter().map(|f| f.display().to_string()).collect();
+        m.push_str(&format!("; not written: {}", names.join(", ")));
+    }
+    interrupt::failure(m)
 }
 
 /// Writes the recording and the table of a run, if asked for.

@@ -1,18 +1,18 @@
 //! `ballplate sweep <sweep.toml> [--out DIR] [--jobs N] [--shard I/N] [--json]`: a grid of
 //! scene variants and seeds, one summary row per run. Runs go to a journal as they finish
 //! (`sweep_journal.rs`), so rerunning an interrupted sweep does only what is left; the table
-//! and its manifest (`sweep_manifest.rs`) are written at the end, atomically. A run that ends
-//! early (the ball leaves, the state diverges or turns non-finite) or cannot run at all is a
-//! row with its `end` and empty metrics; the sweep goes on.
+//! and its manifest (`sweep_manifest.rs`) are written at the end, atomically. Ctrl-C or
+//! SIGTERM cuts the runs in flight short, keeps the journal and writes no table. A run that
+//! ends early (the ball leaves, the state diverges or turns non-finite) or cannot run at all is
+//! a row with its `end` and empty metrics; the sweep goes on.
 
-use crate::Failure;
-use crate::parallel;
 use crate::run_cmd::run_json;
 use crate::sweep_journal::{self, Entry, Journal};
 use crate::sweep_manifest::{self, sweep_hash};
+use crate::{Failure, interrupt, output, parallel};
 use ballplate_lab::overrides::Override;
 use ballplate_lab::sweep::{SweepPoint, load};
-use ballplate_lab::{End, RunResult};
+use ballplate_lab::{Backend, End, RunOptions, RunResult};
 use std::collections::BTreeSet;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -64,20 +64,12 @@ pub fn run(
         .iter()
         .filter(|p| p.index % shard.1 == shard.0)
         .collect();
-    std::fs::create_dir_all(out).map_err(|e| {
-        Failure::input(format!(
-            "{}: cannot create the output folder: {e}",
-            out.display()
-        ))
-    })?;
+    output::ready_dir(out)?;
     let stem = sweep_manifest::stem(shard);
     let wanted: BTreeSet<usize> = points.iter().map(|p| p.index).collect();
-    let (journal, mut done) = Journal::open(
-        &out.join(format!("{stem}.journal.jsonl")),
-        &hash,
-        &sweep_journal::build_id(),
-        &wanted,
-    )?;
+    let journal_path = out.join(format!("{stem}.journal.jsonl"));
+    let (journal, mut done) =
+        Journal::open(&journal_path, &hash, &sweep_journal::build_id(), &wanted)?;
     if !done.is_empty() {
         eprintln!(
             "sweep: resuming: {} of {} runs already done",
@@ -90,13 +82,43 @@ pub fn run(
         .copied()
         .filter(|p| !done.contains_key(&p.index))
         .collect();
-    let finished = parallel::map(&pending, jobs, "runs", |p: &&SweepPoint| {
-        let entry = entry(p, ballplate_lab::run(&p.scene, Some(p.seed)));
-        journal.append(&entry).map(|()| entry)
+    let options = RunOptions {
+        stop: Some(&interrupt::STOP),
+        ..RunOptions::default()
+    };
+    let finished = parallel::map_until_stop(&pending, jobs, "runs", |p: &&SweepPoint| {
+        let r = ballplate_lab::run_with(&p.scene, Some(p.seed), Backend::Sil, options);
+        // A run cut short by a stop is no result: not journaled, run again on resume.
+        if matches!(&r, Ok(r) if r.end == End::Interrupted) {
+            return Ok(None);
+        }
+        let entry = entry(p, r);
+        journal.append(&entry).map(|()| Some(entry))
     })?;
+    let (mut cut, mut not_started) = (0, 0);
     for e in finished {
-        let e = e?;
-        done.insert(e.index, e);
+        match e {
+            None => not_started += 1,
+            Some(e) => match e? {
+                Some(e) => {
+                    done.insert(e.index, e);
+                }
+                None => cut += 1,
+            },
+        }
+    }
+    if cut + not_started > 0 {
+        // The journal keeps every finished run; no table is written until all are there.
+        let kept = if done.is_empty() {
+            String::new()
+        } else {
+            format!(" in {}", journal_path.display())
+        };
+        return Err(interrupt::failure(format!(
+            "kept {} of {} runs{kept} ({cut} cut short, {not_started} not started); rerun the same command to finish",
+            done.len(),
+            points.len()
+        )));
     }
 
     let mut csv = header;

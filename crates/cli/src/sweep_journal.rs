@@ -1,9 +1,10 @@
 //! The journal of a sweep: `DIR/<stem>.journal.jsonl`, one JSON line per finished run, appended
-//! as runs finish, so a sweep stopped by Ctrl-C, a kill or a batch system's time limit loses
-//! nothing. Each line carries the sweep's hash, the build that wrote it, the point's index,
-//! its table row and JSON, and a check over all of them: a line cut short by a kill fails its
-//! check and is run again. A journal of another sweep or another build is refused, not mixed
-//! in. The journal is removed once the table is written.
+//! as runs finish, so a sweep stopped by Ctrl-C or SIGTERM (both let it end cleanly), a kill
+//! or a batch system's time limit loses no finished run. Each line carries the sweep's hash,
+//! the build that wrote it, the point's index, its table row and JSON, and a check over all
+//! of them: a line cut short by a kill fails its check and is run again. A journal of another
+//! sweep or another build is refused, not mixed in. The journal is removed once the table is
+//! written.
 
 use crate::Failure;
 use crate::output::write_atomically;

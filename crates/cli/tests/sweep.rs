@@ -256,6 +256,78 @@ fn a_sweep_killed_half_way_and_rerun_writes_the_uninterrupted_table() {
     assert!(!journal.exists());
 }
 
+#[cfg(unix)]
+#[test]
+fn a_sweep_stopped_by_sigterm_keeps_its_journal_writes_no_table_and_resumes() {
+    let (dir, s, whole) = grid_and_whole_table("sweep-term", 60.0, 8);
+    let s_str = s.to_str().unwrap();
+    let out = dir.join("out");
+    let journal = out.join("sweep.journal.jsonl");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_ballplate"))
+        .args(["sweep", s_str, "--jobs", "1", "--out"])
+        .arg(&out)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let lines = |p: &Path| std::fs::read_to_string(p).map_or(0, |t| t.lines().count());
+    let started = Instant::now();
+    while lines(&journal) < 2 {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the sweep ended before it could be stopped"
+        );
+        assert!(started.elapsed() < Duration::from_secs(120));
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let pid = libc::pid_t::try_from(child.id()).unwrap();
+    // SAFETY: kill(2) on the child spawned above, not yet waited for.
+    assert_eq!(unsafe { libc::kill(pid, libc::SIGTERM) }, 0);
+    let stopped = child.wait_with_output().unwrap();
+    assert_eq!(stopped.status.code(), Some(143));
+    assert!(stopped.stdout.is_empty());
+    let err = String::from_utf8_lossy(&stopped.stderr);
+    let said: Vec<&str> = err.lines().filter(|l| l.contains("interrupted")).collect();
+    assert_eq!(said.len(), 1, "{err}");
+    let kept = lines(&journal);
+    // One job: at most the run in flight is cut short; the rest did not start.
+    let expect = |cut: usize| {
+        format!(
+            "ballplate: interrupted: kept {kept} of 16 runs in {} ({cut} cut short, {} not started); rerun the same command to finish",
+            journal.display(),
+            16 - kept - cut
+        )
+    };
+    assert!(said[0] == expect(0) || said[0] == expect(1), "{}", said[0]);
+    // Every journal line is whole (the stop waits for none of them to be cut).
+    let text = read(&journal);
+    assert!(text.ends_with('\n'));
+    for l in text.lines() {
+        serde_json::from_str::<serde_json::Value>(l).unwrap_or_else(|e| panic!("{e}: {l}"));
+    }
+    // No table, no manifest, no partial file.
+    let mut names: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["sweep.journal.jsonl"]);
+
+    let rerun = sweep_ok(&["sweep", s_str, "--out", out.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&rerun.stderr);
+    assert!(
+        err.contains(&format!("resuming: {kept} of 16 runs already done")),
+        "{err}"
+    );
+    assert!(!err.contains("dropped"), "{err}");
+    assert_eq!(read(&out.join("sweep.csv")), read(&whole.join("sweep.csv")));
+    assert_eq!(
+        read(&out.join("sweep.manifest.json")),
+        read(&whole.join("sweep.manifest.json"))
+    );
+    assert!(!journal.exists());
+}
+
 #[test]
 fn a_point_that_fails_is_a_row_with_its_end_and_the_sweep_goes_on() {
     let dir = scratch("sweep-fail");
