@@ -141,6 +141,7 @@ fn markdown(rows: &[Row]) -> String {
         let o = &r.outcome;
         let ball = match r.result.end {
             End::Completed => "kept".to_string(),
+            End::Interrupted => "interrupted".to_string(),
             End::Plant(e) => format!("lost ({}, {:.2} s)", e.as_str(), r.result.duration_s),
         };
         let _ = writeln!(
