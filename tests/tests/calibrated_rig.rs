@@ -61,8 +61,12 @@ fn check_report(name: &str) {
         };
         let reported = &t["measured"];
         match (measured.as_f64(), reported.as_f64()) {
+            // 1e-6 relative: the reports were measured before the filters averaged in ADC
+            // counts, which moves the filtered position by < 5e-8 m (the control crate's
+            // `counts_match_the_chain_in_metres`) and a metric by ~1e-8 relative; a change of
+            // plant or controller moves them by far more.
             (Some(a), Some(b)) => assert!(
-                (a - b).abs() <= 1e-9 * b.abs().max(1.0),
+                (a - b).abs() <= 1e-6 * b.abs().max(1.0),
                 "{name}: {t}: measured {a}"
             ),
             _ => assert_eq!(&measured, reported, "{name}: {t}"),

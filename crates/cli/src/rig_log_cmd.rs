@@ -200,6 +200,9 @@ pub fn csv_text(records: &[Record]) -> String {
         set("compare_y_ticks", o.compare[1].to_string());
         set("dropouts", o.filtered.no_touch.to_string());
         set("rejected", o.filtered.rejected.to_string());
+        set("ball_lost", u8::from(o.flags.ball_lost).to_string());
+        set("dead_axis_x", u8::from(o.flags.dead_axis[0]).to_string());
+        set("dead_axis_y", u8::from(o.flags.dead_axis[1]).to_string());
         let _ = writeln!(out, "{}", fields.join(","));
     }
     out
@@ -350,9 +353,14 @@ mod tests {
             "normal_force_n",
             "contact",
             "ball_world_z_m",
+            "fault",
         ] {
             assert_eq!(get(empty), "", "{empty}");
         }
+        assert_eq!(
+            [get("ball_lost"), get("dead_axis_x"), get("dead_axis_y")],
+            ["0", "0", "0"]
+        );
         assert_eq!(
             get("x_filtered_mm"),
             (f64::from(0.001f32) * 1000.0).to_string()

@@ -1,6 +1,8 @@
 //! Writes a synthetic 3 s run (60 rows at 20 Hz, one NaN panel reading) as `.rrd` and CSV,
 //! reads the recording back with Rerun's decoder and checks what the viewer will get.
 
+use ballplate_control::LoopFlags;
+use ballplate_lab::faults::FaultSet;
 use std::path::{Path, PathBuf};
 
 use ballplate_lab::trace::TraceRow;
@@ -65,6 +67,15 @@ fn rows() -> Vec<TraceRow> {
                 displaced: 0,
                 stalled: i > 50,
                 contact: true,
+                fault: if (20..30).contains(&i) {
+                    FaultSet::from_label("panel_nan_storm").unwrap()
+                } else {
+                    FaultSet::default()
+                },
+                flags: LoopFlags {
+                    ball_lost: (25..28).contains(&i),
+                    dead_axis: [false, i == 40],
+                },
             }
         })
         .collect()
@@ -180,6 +191,14 @@ fn csv_has_header_one_line_per_row_and_is_byte_identical() {
     assert_eq!(lines[1 + NAN_ROW].split(',').nth(panel_col), Some(""));
     assert_eq!(lines[1].split(',').nth(panel_col), Some("1"));
     assert!(lines[2].starts_with("0.05,50,-30,"), "{}", lines[2]);
+    // The faults and the tick's flags close each line.
+    assert!(lines[0].ends_with(",fault,ball_lost,dead_axis_x,dead_axis_y"));
+    assert!(
+        lines[1 + 26].ends_with(",panel_nan_storm,1,0,0"),
+        "{}",
+        lines[27]
+    );
+    assert!(lines[1 + 40].ends_with(",,0,0,1"), "{}", lines[41]);
 
     assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
     // Writing over an existing file gives the same bytes again.

@@ -35,14 +35,20 @@ pub fn read_csv(path: &Path) -> Result<Recorded, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read the CSV: {e}"))?;
     let mut lines = text.lines();
     let header = lines.next().unwrap_or("");
-    if header.trim_end() != CSV_HEADER {
+    // Logs written before the fault and flag columns existed end at `ball_world_z_m`; their
+    // columns are the same, so they read as they are.
+    let header = header.trim_end();
+    let before_faults = CSV_HEADER
+        .split_once(",fault,")
+        .map_or(CSV_HEADER, |(head, _)| head);
+    if header != CSV_HEADER && header != before_faults {
         return Err(format!(
             "the header is not ballplate's run CSV schema (expected {} columns starting t_s,x_sp_mm,…; got {:?})",
             CSV_HEADER.split(',').count(),
             header.chars().take(60).collect::<String>()
         ));
     }
-    let n = CSV_HEADER.split(',').count();
+    let n = header.split(',').count();
     let (ct, cx, cy) = (column("t_s"), column("x_sp_mm"), column("y_sp_mm"));
     let (fx, fy) = (column("x_filtered_mm"), column("y_filtered_mm"));
     let mut rec = Recorded {
