@@ -12,7 +12,7 @@ use std::process::Command;
 const SCENE: &str = "scenes/paper/fig05_mpc3.toml";
 
 /// The columns a rig measures, which rig-log fills (the others stay empty).
-const RIG_COLUMNS: [&str; 15] = [
+const RIG_COLUMNS: [&str; 18] = [
     "t_s",
     "x_sp_mm",
     "y_sp_mm",
@@ -27,6 +27,9 @@ const RIG_COLUMNS: [&str; 15] = [
     "compare_x_ticks",
     "compare_y_ticks",
     "dropouts",
+    "ball_lost",
+    "dead_axis_x",
+    "dead_axis_y",
     "rejected",
 ];
 

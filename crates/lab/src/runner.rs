@@ -159,7 +159,10 @@ pub fn run_with(
             break;
         }
         let t = k as f64 * ts;
-        if !faults.is_empty() && faults.before_period(t, &mut plant).reset {
+        // Faults keep the plant's own clock (whole physics steps), not k · T_s, which carries
+        // T_s through f32 and drifts from it by ~1e-9 s a period.
+        let t_plant = plant.time();
+        if !faults.is_empty() && faults.before_period(t_plant, &mut plant).reset {
             // A watchdog reset: the firmware starts again, as at power-up.
             control = Controller::start(&backend, &loop_config)?;
         }
@@ -209,12 +212,12 @@ pub fn run_with(
             displaced: report.as_ref().map_or(0, |r| r.displaced),
             stalled: false,
             contact: truth.contact,
-            fault: faults.active(t, ts),
+            fault: faults.active(t_plant, ts),
             flags: out.flags,
         });
-        let compare = faults.deliver(t, out.compare);
+        let compare = faults.deliver(t_plant, out.compare);
         let rep = plant.step_period(compare, &mut samples);
-        faults.corrupt_samples(t, &mut samples, &cal);
+        faults.corrupt_samples(t_plant, &mut samples, &cal);
         have_samples = true;
         if let Some(e) = rep.end {
             end = End::Plant(e);

@@ -146,11 +146,19 @@ impl Injector {
         }
     }
 
-    /// The faults acting in the period [t, t + `period`): the trace's `fault` column.
+    /// The faults acting in the period [t, t + `period`): the trace's `fault` column. The
+    /// period's ends are taken `EPS_S` inwards, so a fault from 8 s to 11 s marks the periods
+    /// starting at 8.00 … 10.95 s and no neighbour.
     pub fn active(&self, t: f64, period: f64) -> FaultSet {
+        let (from, to) = (t - EPS_S, t + period - EPS_S);
         let mut set = FaultSet::default();
         for f in &self.faults {
-            if f.overlaps(t - EPS_S, period) {
+            let acts = if f.kind.is_instant() {
+                f.t_s >= from && f.t_s < to
+            } else {
+                f.t_s < to && f.t_s + f.duration_s > t + EPS_S
+            };
+            if acts {
                 set.insert(f.kind);
             }
         }
