@@ -95,6 +95,8 @@ pub fn run(
             outcome,
         });
     }
+    // Each fault's controllers side by side.
+    rows.sort_by(|a, b| (&a.fault, &a.controller).cmp(&(&b.fault, &b.controller)));
     let table = markdown(&rows);
     if let Some(out) = out {
         write_atomically(&out.join("faults.md"), table.as_bytes())?;
@@ -129,7 +131,7 @@ fn seconds(v: Option<f64>) -> String {
     v.map_or_else(|| "—".into(), |s| format!("{s:.2}"))
 }
 
-/// The table, one row per scene, grouped by fault (the files' order).
+/// The table, one row per scene.
 fn markdown(rows: &[Row]) -> String {
     let mut s = String::new();
     let _ = writeln!(
