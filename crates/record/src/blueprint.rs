@@ -226,21 +226,22 @@ fn layout(meta: &RunMeta, rows: &[TraceRow]) -> Node {
         vec![
             series("normal force, N", "plots/normal_force", &[], &e, None),
             series(
-                "panel dropouts, rejected samples, stall, faults",
+                "panel dropouts, rejected samples, stall",
                 "plots",
-                &[
-                    "/plots/dropouts",
-                    "/plots/rejected",
-                    "/plots/stalled",
-                    "/plots/fault",
-                    "/plots/ball_lost",
-                    "/plots/dead_axis",
-                ],
+                &["/plots/dropouts", "/plots/rejected", "/plots/stalled"],
+                &e,
+                None,
+            ),
+            // 0/1 and 0-2 series of their own, not lost beside 50 dropouts a period.
+            series(
+                "faults acting, tick's flags",
+                "plots",
+                &["/plots/fault", "/plots/ball_lost", "/plots/dead_axis"],
                 &e,
                 None,
             ),
         ],
-        &[1.0, 1.0],
+        &[1.0, 1.0, 1.0],
     );
     let figures = Node::column(vec![positions, controls, health], &[2.0, 2.0, 1.0]);
     Node::row(vec![plate_view(meta), figures], &[1.2, 2.0])

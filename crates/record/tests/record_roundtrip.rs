@@ -109,7 +109,7 @@ fn rrd_reads_back_with_every_series_at_20_hz() {
     let count = |suffix: &str| bp.iter().filter(|p| p.ends_with(suffix)).count();
     assert_eq!(count("/EyeControls3D"), 1, "{bp:?}");
     assert_eq!(count("/ScalarAxis"), 2, "{bp:?}");
-    assert_eq!(count("/PlotLegend"), 6, "{bp:?}");
+    assert_eq!(count("/PlotLegend"), 7, "{bp:?}");
     assert_eq!(count("/plots/x/panel/visualizers"), 1, "{bp:?}");
     assert_eq!(count("/plots/y/panel/visualizers"), 1, "{bp:?}");
     assert!(bp.contains("viewport"));
@@ -142,6 +142,9 @@ fn rrd_reads_back_with_every_series_at_20_hz() {
         "plots/normal_force",
         "plots/dropouts",
         "plots/stalled",
+        "plots/fault",
+        "plots/ball_lost",
+        "plots/dead_axis",
     ];
     // The scene that produced the run travels with it.
     assert!(
@@ -152,6 +155,20 @@ fn rrd_reads_back_with_every_series_at_20_hz() {
         "no entity holds the scene TOML"
     );
     let paths: Vec<&str> = summary.entity_paths().collect();
+    // The fault text log: one entry as the fault starts and one as it ends; the tick's flags
+    // change four times (ball lost on and off, dead y on and off).
+    let log = |p: &str| {
+        summary
+            .entity(p)
+            .unwrap_or_else(|| panic!("{p} missing; have {paths:?}"))
+    };
+    assert_eq!(log("faults").rows, 2, "{:?}", log("faults"));
+    assert_eq!(
+        log("faults/controller").rows,
+        4,
+        "{:?}",
+        log("faults/controller")
+    );
     for p in temporal {
         let e = summary
             .entity(p)
