@@ -136,12 +136,9 @@ fn a_ball_unseen_for_the_stated_periods_levels_the_plate_then_is_found_again() {
             assert!(out.flags.ball_lost);
             assert_eq!(out.estimate, None);
             assert_eq!(out.filtered.position, [None, None]);
-            for a in 0..2 {
-                assert!((out.u[a] - u_prev[a]).abs() <= 0.01 + 1e-6);
-                assert!(
-                    out.u[a].abs() <= u_prev[a].abs() + 1e-6,
-                    "moved away from level"
-                );
+            for (u, prev) in out.u.into_iter().zip(u_prev) {
+                assert!((u - prev).abs() <= 0.01 + 1e-6);
+                assert!(u.abs() <= prev.abs() + 1e-6, "moved away from level");
             }
             u_prev = out.u;
             levelled = out.u == [0.0, 0.0];

@@ -46,28 +46,23 @@ pub fn corrupt(
                 }
             }
         }
-        FaultKind::PanelNanStorm => {
-            if state.uniform() < fault.fraction {
-                *sample = [f32::NAN; 2];
-            }
+        // Each guard draws one number per sample (the guards run only for their own kind).
+        FaultKind::PanelNanStorm if state.uniform() < fault.fraction => {
+            *sample = [f32::NAN; 2];
         }
-        FaultKind::PanelDropoutBurst => {
-            if state.uniform() < fault.fraction {
-                *sample = [0.0; 2];
-            }
+        FaultKind::PanelDropoutBurst if state.uniform() < fault.fraction => {
+            *sample = [0.0; 2];
         }
         FaultKind::PanelStuck => {
             *sample = *state.frozen.get_or_insert(*sample);
         }
-        FaultKind::PanelJumps => {
-            if state.uniform() < fault.fraction {
-                let axis = usize::from(state.uniform() < 0.5);
-                let side = if state.uniform() < 0.5 { -1.0 } else { 1.0 };
-                let c = &mut sample[axis];
-                // A no-touch sample stays one: a false reading needs a touch.
-                if *c > 0.0 && c.is_finite() {
-                    *c = on_panel(f64::from(*c) + side * counts(axis, fault.size_m));
-                }
+        FaultKind::PanelJumps if state.uniform() < fault.fraction => {
+            let axis = usize::from(state.uniform() < 0.5);
+            let side = if state.uniform() < 0.5 { -1.0 } else { 1.0 };
+            let c = &mut sample[axis];
+            // A no-touch sample stays one: a false reading needs a touch.
+            if *c > 0.0 && c.is_finite() {
+                *c = on_panel(f64::from(*c) + side * counts(axis, fault.size_m));
             }
         }
         FaultKind::PanelDrift => {
