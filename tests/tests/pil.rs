@@ -43,6 +43,7 @@ fn same_run(name: &str, duration_s: f64) {
             a.t
         );
         assert_eq!(bits(&a.kalman), bits(&b.kalman), "{name} at t = {}", a.t);
+        assert_eq!(a.flags, b.flags, "{name} at t = {}", a.t);
     }
     assert_eq!(sil.metrics, pil.metrics, "{name}");
 }
@@ -61,6 +62,16 @@ fn pil_equals_sil_for_pid_lqr_median_and_open_loop() {
     same_run("paper/fig11_lqr2", 20.0);
     same_run("studies/mpc3_median", 20.0);
     same_run("studies/open_loop_step", 5.0);
+}
+
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware's pil image; .ci/run runs it"]
+fn pil_equals_sil_through_faults_flags_and_a_reset() {
+    // The supervision rules run in the image too (dead axis, lost ball), and a controller
+    // reset starts the image again mid-run, as a watchdog would the board.
+    same_run("faults/mpc3_panel_dead_axis", 12.0);
+    same_run("faults/pid_ball_lift", 11.0);
+    same_run("faults/mpc3_controller_reset", 10.0);
 }
 
 #[test]
