@@ -4,7 +4,7 @@
 //! lost ball. With `--out`, each run's recording and CSV and the table (`faults.md`) go there.
 
 use crate::Failure;
-use crate::output::write_atomically;
+use crate::output::{ready_dir, write_atomically};
 use crate::parallel;
 use crate::run_cmd::write_outputs;
 use ballplate_lab::faults::{FaultOutcome, fault_outcome};
@@ -42,9 +42,7 @@ pub fn run(
         .flat_map(|(_, s)| s.faults.iter().map(|f| f.t_s))
         .fold(f64::INFINITY, f64::min);
     if let Some(out) = out {
-        std::fs::create_dir_all(out).map_err(|e| {
-            Failure::input(format!("{}: cannot create the folder: {e}", out.display()))
-        })?;
+        ready_dir(out)?;
     }
     let results = parallel::map(&scenes, jobs, "fault runs", |(path, scene)| {
         ballplate_lab::run(scene, None).map_err(|e| format!("{}: {e}", path.display()))
