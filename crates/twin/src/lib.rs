@@ -5,8 +5,9 @@
 //! The interface is plain data: timer compare values in, raw ADC counts out, plus ground
 //! truth for recording. One concept per module:
 //! [`params`], [`per_axis`], [`linkage`], [`servo`], [`pwm`], [`panel`], [`rolling_resistance`], [`scene`],
-//! [`plant`], [`outcome`], [`step_log`].
+//! [`impact`], [`plant`], [`outcome`], [`step_log`].
 
+pub mod impact;
 pub mod linkage;
 pub mod outcome;
 pub mod panel;

@@ -3,10 +3,12 @@
 //! One physics step, in order: the servos move; the plate pose follows through the linkage
 //! (set as the kinematic target, so Rapier sees its velocity); the rolling-resistance torque
 //! is set from the previous step's normal force; Rapier steps; the normal force is read from
-//! the contact impulse; the panel takes its sample; the PWM frame clock runs and a frame
+//! the contact impulse, and a landing's bounce is put on the flight's parabola
+//! ([`crate::impact`]); the panel takes its sample; the PWM frame clock runs and a frame
 //! boundary latches the firmware's latest compare values into the servos; the end of the run
 //! is checked.
 
+use crate::impact::{self, Approach, Landing, Motion};
 use crate::linkage;
 use crate::outcome::{PeriodReport, RunEnd, Truth};
 use crate::panel::{Panel, PanelInput, ReadingKind};
@@ -375,6 +377,8 @@ impl Plant {
         });
         self.scene.set_ball_torque(torque);
 
+        // A ball in flight may land in this step: its motion along the normal at the start.
+        let approach = (!self.contact && self.ball_hold.is_none()).then(|| self.approach());
         self.scene.step();
         self.steps += 1;
         self.tilt = tilt;
@@ -387,6 +391,11 @@ impl Plant {
         } else {
             0.0
         };
+        if self.contact
+            && let Some(approach) = approach
+        {
+            self.land(&approach);
+        }
 
         let truth = self.truth();
         let speed = truth.ball_plate_vel[0].hypot(truth.ball_plate_vel[1]);
@@ -421,6 +430,66 @@ impl Plant {
 
         self.end = self.check_end(&truth);
         reading
+    }
+
+    /// The true velocity at the end of a step is Rapier's stored one plus this many seconds of
+    /// gravity: dt/(2N) with N solver substeps, each adding its share of gravity before it
+    /// moves the ball ([`crate::impact`]).
+    fn velocity_lag(&self) -> f64 {
+        self.params.physics.dt_s / (2.0 * self.scene.integration.num_solver_iterations as f64)
+    }
+
+    /// The ball's motion along the plate normal now, relative to the plate moving at
+    /// `plate_angvel` (the coming step's).
+    fn approach(&self) -> Approach {
+        let (world, vel) = self.scene.ball_motion();
+        let n = self.plate_rot * DVec3::Z;
+        let true_vel = vel + self.gravity * self.velocity_lag();
+        Approach {
+            gap: n.dot(world) - self.radius,
+            normal_speed: n.dot(true_vel - self.plate_angvel.cross(world)),
+            gravity: -self.gravity.dot(n),
+            dt: self.params.physics.dt_s,
+        }
+    }
+
+    /// The contact that began in this step is a landing: puts the ball's normal gap and
+    /// velocity where Newton's impact law on the parabola has them (tangential motion and spin
+    /// stay Rapier's, friction included), and the normal force at the impact's impulse over
+    /// the step. A ball Rapier stopped short of the plate flies on, untouched; a landing too
+    /// slow for the step to resolve its rebound stays Rapier's.
+    fn land(&mut self, approach: &Approach) {
+        let (world, _) = self.scene.ball_motion();
+        let local = self.plate_rot.inverse() * world;
+        let on_top = local.x.abs() < 0.5 * self.params.plate.width_m
+            && local.y.abs() < 0.5 * self.params.plate.height_m;
+        if !on_top {
+            return;
+        }
+        match impact::landing(approach, self.params.ball.restitution) {
+            None => {}
+            Some(Landing::Ahead(motion)) => {
+                self.set_normal_motion(motion);
+                self.contact = false;
+                self.normal_force = 0.0;
+            }
+            Some(Landing::Bounce { after, delta_v }) => {
+                self.set_normal_motion(after);
+                self.normal_force = self.params.ball.mass_kg * delta_v / self.params.physics.dt_s;
+            }
+        }
+    }
+
+    /// Sets the ball's gap and true normal velocity relative to the plate, keeping the rest of
+    /// its motion.
+    fn set_normal_motion(&mut self, m: Motion) {
+        let (world, vel) = self.scene.ball_motion();
+        let n = self.plate_rot * DVec3::Z;
+        let world = world + n * (m.gap - (n.dot(world) - self.radius));
+        let stored = m.normal_speed + n.dot(self.plate_angvel.cross(world))
+            - n.dot(self.gravity) * self.velocity_lag();
+        self.scene
+            .set_ball_motion(world, vel + n * (stored - n.dot(vel)));
     }
 
     fn check_end(&self, truth: &Truth) -> Option<RunEnd> {

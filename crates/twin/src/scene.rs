@@ -179,6 +179,20 @@ impl Scene {
         body.set_angvel(to_vec(angvel), true);
     }
 
+    /// The ball's centre [m] and linear velocity [m/s] (world frame; Rapier's stored velocity).
+    pub fn ball_motion(&self) -> (DVec3, DVec3) {
+        let body = &self.bodies[self.ball];
+        (from_vec(body.translation()), from_vec(body.linvel()))
+    }
+
+    /// Moves the ball's centre to `world` with linear velocity `linvel`, keeping its
+    /// orientation and spin.
+    pub fn set_ball_motion(&mut self, world: DVec3, linvel: DVec3) {
+        let body = &mut self.bodies[self.ball];
+        body.set_translation(to_vec(world), true);
+        body.set_linvel(to_vec(linvel), true);
+    }
+
     /// Replaces the user torque on the ball for the coming step (Rapier keeps user torques
     /// until reset, so it is reset every step).
     pub fn set_ball_torque(&mut self, torque: DVec3) {
