@@ -83,3 +83,20 @@ fn a_bad_fault_is_refused_naming_its_key() {
         &["faults[0].factor"],
     );
 }
+
+#[test]
+fn the_readme_table_is_what_the_command_prints() {
+    let out = ballplate(&["faults", "scenes/faults"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let table = String::from_utf8(out.stdout).unwrap();
+    assert_eq!(table.lines().count(), 2 + 33, "{table}");
+    let readme = std::fs::read_to_string(repo().join("README.md")).unwrap();
+    assert!(
+        readme.contains(&table),
+        "README.md's fault table is stale: run `ballplate faults scenes/faults` and paste\n{table}"
+    );
+}
