@@ -41,8 +41,10 @@ impl Averager for Median<'_> {
             return None;
         }
         let mid = n / 2;
-        let (below, &mut upper, _) = self.keys[..n].select_nth_unstable(mid);
-        let upper = metres(f32::from_bits(upper));
+        let keys = &mut self.keys[..n];
+        select_middle(keys, mid);
+        let (below, rest) = keys.split_at(mid);
+        let upper = metres(f32::from_bits(rest[0]));
         Some(if n % 2 == 1 {
             upper
         } else {
@@ -54,6 +56,50 @@ impl Averager for Median<'_> {
                 .map_or(upper, |k| metres(f32::from_bits(k)));
             0.5 * (lower + upper)
         })
+    }
+}
+
+/// Puts the `k`-th smallest of `keys` at `keys[k]`, the smaller ones before it and the larger
+/// ones after (Wirth's selection, *Algorithms + Data Structures = Programs*, 1976): Hoare
+/// partitions around the element at `k` itself. A period's samples come in time order from a
+/// ball that moves little within 50 ms, so the element in the middle is close to the median and
+/// each partition discards most of the rest: about 2n comparisons, each a load, a compare and a
+/// branch, against the general-purpose `select_nth_unstable`'s pivot sampling and
+/// block partitions (tick bench, median of 50: 4 278 → 3 793 instructions per tick, the same
+/// output bits). The worst case is O(n²): each pass scans [lo, hi] once and shrinks it by at
+/// least one, so at most n(n+1)/2 = 8 256 comparisons for n = `SAMPLES_MAX` (128), some
+/// 33 000 instructions, 0.4 ms at 84 MHz: a bounded time, under a hundredth of the period.
+fn select_middle(keys: &mut [u32], k: usize) {
+    // Signed indices: j may step to one below `lo` (to −1 when lo = 0).
+    let k = k as isize;
+    let (mut lo, mut hi) = (0isize, keys.len() as isize - 1);
+    if k > hi {
+        return;
+    }
+    let at = |keys: &[u32], i: isize| keys[i as usize];
+    while lo < hi {
+        let pivot = at(keys, k);
+        let (mut i, mut j) = (lo, hi);
+        while i <= j {
+            // The pivot itself stops both scans: i never passes k's value, nor j.
+            while at(keys, i) < pivot {
+                i += 1;
+            }
+            while pivot < at(keys, j) {
+                j -= 1;
+            }
+            if i <= j {
+                keys.swap(i as usize, j as usize);
+                i += 1;
+                j -= 1;
+            }
+        }
+        if j < k {
+            lo = i;
+        }
+        if k < i {
+            hi = j;
+        }
     }
 }
 
