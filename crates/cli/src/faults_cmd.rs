@@ -7,7 +7,7 @@ use crate::Failure;
 use crate::output::{ready_dir, write_atomically};
 use crate::parallel;
 use crate::run_cmd::write_outputs;
-use ballplate_lab::faults::{FaultOutcome, fault_outcome};
+use ballplate_lab::faults::{FaultOutcome, fault_outcome, fault_span};
 use ballplate_lab::overrides::{Override, load_scene};
 use ballplate_lab::{End, RunResult, Scene};
 use std::fmt::Write as _;
@@ -51,19 +51,8 @@ pub fn run(
     for ((path, scene), result) in scenes.iter().zip(results) {
         let result = result.map_err(Failure::input)?;
         let faults = scene.resolved_faults().map_err(Failure::input)?;
-        let start = faults.iter().map(|f| f.t_s).fold(f64::INFINITY, f64::min);
-        let end = faults
-            .iter()
-            .map(|f| f.t_s + f.duration_s)
-            .fold(f64::NEG_INFINITY, f64::max);
-        let (start, end) = if faults.is_empty() {
-            (
-                earliest.min(scene.duration_s),
-                earliest.min(scene.duration_s),
-            )
-        } else {
-            (start, end)
-        };
+        let baseline = earliest.min(scene.duration_s);
+        let (start, end) = fault_span(&faults).unwrap_or((baseline, baseline));
         let outcome = fault_outcome(&result.trace, start, end, result.end == End::Completed);
         let fault = if scene.faults.is_empty() {
             "none".to_string()

@@ -6,7 +6,7 @@
 
 use ballplate_lab::End;
 use ballplate_lab::RunResult;
-use ballplate_lab::faults::{FaultOutcome, fault_outcome};
+use ballplate_lab::faults::{FaultOutcome, fault_outcome, fault_span};
 use ballplate_lab::scene::Scene;
 use std::path::PathBuf;
 
@@ -24,11 +24,7 @@ fn scene(name: &str) -> Scene {
 fn outcome(name: &str) -> (RunResult, FaultOutcome) {
     let s = scene(name);
     let faults = s.resolved_faults().unwrap();
-    let start = faults.iter().map(|f| f.t_s).fold(FAULT_AT_S, f64::min);
-    let end = faults
-        .iter()
-        .map(|f| f.t_s + f.duration_s)
-        .fold(FAULT_AT_S, f64::max);
+    let (start, end) = fault_span(&faults).unwrap_or((FAULT_AT_S, FAULT_AT_S));
     let r = ballplate_lab::run(&s, None).unwrap();
     let o = fault_outcome(&r.trace, start, end, r.end == End::Completed);
     eprintln!("{name}: {o:?}");

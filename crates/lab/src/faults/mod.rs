@@ -11,7 +11,7 @@ pub mod panel;
 pub mod spec;
 
 pub use injector::Injector;
-pub use outcome::{FaultOutcome, fault_outcome};
+pub use outcome::{FaultOutcome, fault_outcome, fault_span};
 pub use spec::FaultSpec;
 
 /// What fails.

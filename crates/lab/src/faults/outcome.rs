@@ -3,6 +3,7 @@
 //! good, whether the ball stayed on the plate, and when the controller first flagged a dead
 //! axis or a lost ball.
 
+use super::spec::Fault;
 use crate::trace::TraceRow;
 
 /// Errors up to this size count as "back" (mm), or twice the error of the 2 s before the
@@ -28,6 +29,17 @@ pub struct FaultOutcome {
     pub dead_axis_flagged_s: Option<f64>,
     /// Time from the first fault's start until the tick first reported the ball lost, s.
     pub ball_lost_flagged_s: Option<f64>,
+}
+
+/// The span of `faults`, from the first one's start to the last one's end (an instant fault
+/// ends where it starts), s; `None` without faults.
+pub fn fault_span(faults: &[Fault]) -> Option<(f64, f64)> {
+    let start = faults.iter().map(|f| f.t_s).reduce(f64::min)?;
+    let end = faults
+        .iter()
+        .map(|f| f.t_s + f.duration_s)
+        .reduce(f64::max)?;
+    Some((start, end))
 }
 
 /// The outcome of a run whose faults span [`first_start`, `last_end`] seconds; `completed`:
