@@ -67,4 +67,7 @@ pub struct Truth {
     pub normal_force: f64,
     /// Whether the ball touched the plate in the last step.
     pub contact: bool,
+    /// Whether the ball sits stuck in its dent of the film, the breakaway resistance holding
+    /// it (`rolling_resistance`), rather than rolling.
+    pub stuck: bool,
 }

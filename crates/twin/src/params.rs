@@ -68,6 +68,15 @@ pub struct BallParams {
     #[serde(skip_serializing_if = "Option::is_none")]
     #[schemars(extend("x-unit" = "1", "minimum" = 0))]
     pub static_rolling_resistance: Option<f64>,
+    /// Half-width δ of the dent a resting ball presses into the panel's film [m]: a ball at
+    /// rest stays stuck while its contact point stays within δ of where it came to rest (the
+    /// plate turning under it, a servo step, rolls it a few µm inside the dent), and breaks away
+    /// once it has rolled out (or the static load exceeds μ_s N r). Default 1.5e-4: the Hertz
+    /// contact half-width a = (3 N r / 4 E*)^(1/3) of a 100 g steel ball (r = 14.5 mm, N ≈ 1 N)
+    /// on PET (E ≈ 2-5 GPa gives 0.13-0.17 mm). Up to 2e-3: the top film bends over the
+    /// panel's air gap, which widens the dent to the millimetre the spacer dots allow.
+    #[schemars(extend("x-unit" = "m", "exclusiveMinimum" = 0, "maximum" = 0.002))]
+    pub dent_half_width_m: f64,
     /// Viscous rolling resistance c [1/s]: a torque opposing the ball's rolling relative to
     /// the plate, proportional to the rolling speed, sized so that on a level plate (μ_r = 0)
     /// the rolling speed decays as e^(−c t) and on a tilt Φ the ball reaches the terminal
@@ -89,6 +98,7 @@ impl Default for BallParams {
             restitution: 0.5,
             rolling_resistance: 0.001,
             static_rolling_resistance: None,
+            dent_half_width_m: 1.5e-4,
             viscous_rolling_s: 0.0,
         }
     }
@@ -477,6 +487,15 @@ impl PlantParams {
                 "ball.static_rolling_resistance",
                 "finite and >= ball.rolling_resistance",
                 mu_s,
+            ));
+        }
+
+        positive("ball.dent_half_width_m", b.dent_half_width_m)?;
+        if b.dent_half_width_m > 0.002 {
+            return Err(err(
+                "ball.dent_half_width_m",
+                "at most 0.002 m (the film's bend over the panel's air gap)",
+                b.dent_half_width_m,
             ));
         }
 

@@ -14,7 +14,7 @@ use crate::outcome::{PeriodReport, RunEnd, Truth};
 use crate::panel::{Panel, PanelInput, ReadingKind};
 use crate::params::{ParamError, PlantParams};
 use crate::pwm::Pwm;
-use crate::rolling_resistance::{self, RollingState};
+use crate::rolling_resistance::{self, Grip, RollingState};
 use crate::scene::{self, Scene, from_vec};
 use crate::servo::{Servo, ServoCondition};
 use crate::step_log::StepSample;
@@ -36,6 +36,8 @@ pub struct Plant {
     radius: f64,
     normal_force: f64,
     contact: bool,
+    /// Stuck in a dent of the film, or rolling ([`crate::rolling_resistance`]).
+    grip: Grip,
     steps: u64,
     end: Option<RunEnd>,
     /// Every physics step since [`Plant::record_steps`], when asked for.
@@ -97,6 +99,7 @@ impl Plant {
             radius,
             normal_force: 0.0,
             contact: false,
+            grip: Grip::Rolling,
             steps: 0,
             end: None,
             step_log: None,
@@ -115,6 +118,9 @@ impl Plant {
         let normal = self.plate_rot * DVec3::Z;
         self.normal_force = (-self.params.ball.mass_kg * self.gravity.dot(normal)).max(0.0);
         self.contact = true;
+        self.grip = Grip::Stuck {
+            dent: self.truth().ball_plate_pos,
+        };
     }
 
     /// Runs `samples.len()` physics steps (one control period: 50 at 1 ms), with `compare`
@@ -175,6 +181,7 @@ impl Plant {
         if gap_m > 0.0 {
             self.normal_force = 0.0;
             self.contact = false;
+            self.grip = Grip::Rolling;
         } else {
             self.rest_on_plate();
         }
@@ -190,6 +197,7 @@ impl Plant {
         // No slip at the contact point −r n: v + ω × (−r n) = 0, so ω = n × v / r.
         self.scene
             .set_ball_velocity(v + plate_vel, n.cross(v) / self.radius + self.plate_angvel);
+        self.grip = Grip::Rolling;
     }
 
     /// Degrades (or restores) the servo of `axis` (0 = x, 1 = y) from the next step on.
@@ -213,6 +221,7 @@ impl Plant {
         let dv = self.plate_rot * DVec3::new(impulse_xy[0], impulse_xy[1], 0.0)
             / self.params.ball.mass_kg;
         self.scene.set_ball_velocity(v + dv, w);
+        self.grip = Grip::Rolling;
     }
 
     /// Lifts the ball `gap_m` above the plate where it is and holds it there, at rest, until
@@ -260,6 +269,7 @@ impl Plant {
             servo_angle: self.servo_angles(),
             normal_force: self.normal_force,
             contact: self.contact,
+            stuck: matches!(self.grip, Grip::Stuck { .. }),
         }
     }
 
@@ -361,8 +371,16 @@ impl Plant {
         self.plate_angvel = (rot * self.plate_rot.inverse()).to_scaled_axis() / dt;
         self.scene.set_next_plate_pose(scene::plate_pose(tilt));
 
+        // A stuck ball's offset from the bottom of its dent, along the plate (world frame).
+        let stuck_offset = match self.grip {
+            Grip::Stuck { dent } => {
+                let at = self.truth().ball_plate_pos;
+                Some(rot * DVec3::new(at[0] - dent[0], at[1] - dent[1], 0.0))
+            }
+            Grip::Rolling => None,
+        };
         let ball = &self.scene.bodies[self.scene.ball];
-        let torque = rolling_resistance::torque(&RollingState {
+        let resistance = rolling_resistance::resistance(&RollingState {
             ball_angvel: from_vec(ball.angvel()),
             plate_angvel: self.plate_angvel,
             normal: rot * DVec3::Z,
@@ -374,8 +392,10 @@ impl Plant {
             viscous: self.params.ball.viscous_rolling_s,
             normal_force: self.normal_force,
             dt,
+            stuck_offset,
+            dent_half_width: self.params.ball.dent_half_width_m,
         });
-        self.scene.set_ball_torque(torque);
+        self.scene.set_ball_torque(resistance.torque);
 
         // A ball in flight may land in this step: its motion along the normal at the start.
         let approach = (!self.contact && self.ball_hold.is_none()).then(|| self.approach());
@@ -398,6 +418,14 @@ impl Plant {
         }
 
         let truth = self.truth();
+        self.grip = match (resistance.stuck, self.grip) {
+            (false, _) => Grip::Rolling,
+            (true, Grip::Stuck { dent }) => Grip::Stuck { dent },
+            // Came to rest in this step: the dent is where it lies now.
+            (true, Grip::Rolling) => Grip::Stuck {
+                dent: truth.ball_plate_pos,
+            },
+        };
         let speed = truth.ball_plate_vel[0].hypot(truth.ball_plate_vel[1]);
         let reading = self.panel.sample(&PanelInput {
             position: truth.ball_plate_pos,
