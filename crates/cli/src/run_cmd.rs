@@ -5,8 +5,7 @@ use crate::output::ready_file;
 use crate::{Failure, interrupt};
 use ballplate_lab::overrides::{Override, load_scene};
 use ballplate_lab::{Backend, End, RunOptions, RunResult, Scene};
-use ballplate_record::{Geometry, RunMeta, write_csv, write_rrd_with_steps};
-use serde_json::{Value, json};
+use serde_json::Value;
 use std::path::Path;
 
 pub fn check(path: &Path, overrides: &[Override]) -> Result<(), Failure> {
@@ -100,58 +99,13 @@ pub fn write_outputs(
     rrd: Option<&Path>,
     csv: Option<&Path>,
 ) -> Result<(), Failure> {
-    if let Some(p) = rrd {
-        let meta = RunMeta {
-            scene_name: result.scene.clone(),
-            controller: result.controller.clone(),
-            seed: result.seed,
-            scene_toml: scene.to_toml().map_err(|e| Failure::other(e.0))?,
-            geometry: geometry(scene),
-        };
-        write_rrd_with_steps(p, &meta, &result.trace, &result.steps)
-            .map_err(|e| Failure::other(e.to_string()))?;
-    }
-    if let Some(p) = csv {
-        write_csv(p, &result.trace).map_err(|e| Failure::other(e.to_string()))?;
-    }
-    Ok(())
-}
-
-fn geometry(scene: &Scene) -> Geometry {
-    let p = &scene.plant;
-    Geometry {
-        plate_size_m: [p.plate.width_m, p.plate.height_m],
-        plate_thickness_m: p.plate.thickness_m,
-        ball_radius_m: p.ball.radius_m(),
-        arm_length_m: p.linkage.arm_m,
-        rod_attach_m: [p.linkage.rod_x_m, p.linkage.rod_y_m],
-        ..Geometry::default()
-    }
+    ballplate_record::write_run_files(scene, result, rrd, csv)
+        .map_err(|e| Failure::other(e.to_string()))
 }
 
 /// The `run --json` object (DESIGN.md's contract, plus the rest of the metrics).
 pub fn run_json(r: &RunResult) -> Value {
-    let m = &r.metrics;
-    json!({
-        "scene": r.scene,
-        "controller": r.controller,
-        "seed": r.seed,
-        "end": r.end.as_str(),
-        "duration_s": r.duration_s,
-        "ise": m.ise,
-        "settling_s": m.settling_s,
-        "settling_each_s": m.settling_each_s,
-        "overshoot_pct": m.overshoot_pct,
-        "steady_error_mm": m.steady_error_mm,
-        "stalls": m.stalls,
-        "stalled_s": m.stalled_s,
-        "panel_dropouts": m.panel_dropouts,
-        "rejected_samples": m.rejected_samples,
-        "control_effort_deg": m.control_effort_deg,
-        "envelope_ratio": m.envelope_ratio,
-        "physics_steps": r.physics_steps,
-        "wall_s": r.wall_s,
-    })
+    r.to_json()
 }
 
 fn fmt_settling(s: Option<ballplate_lab::metrics::Settling>, changes: usize) -> String {

@@ -13,6 +13,7 @@
 extern crate std;
 
 pub mod config;
+pub mod controller;
 pub mod controllers;
 pub mod filters;
 pub mod kalman;
@@ -25,5 +26,6 @@ pub mod tick;
 pub mod wire;
 
 pub use config::*;
+pub use controller::Controller;
 pub use supervision::LoopFlags;
 pub use tick::{ControlLoop, TickOutput};

@@ -3,6 +3,7 @@
 //! The firmware and the twin both call exactly [`ControlLoop::tick`].
 
 use crate::config::{ControllerGains, LoopConfig};
+use crate::controller::Controller;
 use crate::controllers::mpc::{
     MpcInputs, explicit_move_given_bu, law_is_decoupled, output_disturbance_if,
 };
@@ -51,6 +52,7 @@ pub struct ControlLoop {
 }
 
 impl ControlLoop {
+    /// The loop at power-up: servo-arm angles level, no ball seen yet.
     pub fn new(config: LoopConfig) -> Self {
         Self {
             config,
@@ -80,6 +82,7 @@ impl ControlLoop {
         self.d_prev = [0.0; 2];
     }
 
+    /// The configuration the loop was built with.
     pub fn config(&self) -> &LoopConfig {
         &self.config
     }
@@ -210,6 +213,21 @@ impl ControlLoop {
     fn absolute(&self, target: [f32; 2]) -> [f32; 2] {
         let du = [target[0] - self.u_prev[0], target[1] - self.u_prev[1]];
         project_onto_constraints(du, self.u_prev, &self.config.constraints)
+    }
+}
+
+impl Controller for ControlLoop {
+    #[inline]
+    fn tick(&mut self, raw: &[[f32; 2]], setpoint: [f32; 2]) -> TickOutput {
+        ControlLoop::tick(self, raw, setpoint)
+    }
+
+    /// The loop as [`ControlLoop::new`] builds it from its configuration (servo-arm angles
+    /// level, no ball seen yet; an open-loop input set by hand is kept).
+    fn reset(&mut self) {
+        let manual_u = self.manual_u;
+        *self = ControlLoop::new(self.config);
+        self.manual_u = manual_u;
     }
 }
 

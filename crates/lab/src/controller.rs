@@ -3,9 +3,12 @@
 //! model is built from the scene's own linkage geometry, so a scene that changes the arms
 //! changes the gains as it would in the lab.
 
+use crate::pil::PilLoop;
+use crate::runner::Backend;
 use crate::scene::{OpenLoopStep, Scene};
 use ballplate_control::{
-    Averaging, Constraints, ControllerGains, FilterConfig, LoopConfig, PwmScaling,
+    Averaging, ControlLoop, Constraints, Controller, ControllerGains, FilterConfig, LoopConfig,
+    PwmScaling, TickOutput,
 };
 use ballplate_design::{
     DesignError, DesignOptions, Discretisation, Geometry, KalmanNoise, MpcForm, Overrides,
@@ -181,4 +184,72 @@ pub fn plan(scene: &Scene) -> Result<ScenePlan, String> {
         open_loop: open_loop.then(|| OpenLoopSchedule(scene.controller.schedule.clone())),
         controller_name: scene.controller.preset.clone(),
     })
+}
+
+/// A scene's preset controller — the firmware's `ControlLoop` with the scene's design — on the
+/// host or in the emulated MCU, behind the one [`Controller`] interface. An open-loop scene
+/// sets the loop's servo-arm angles from its schedule before every tick.
+pub struct PresetController {
+    backend: PresetBackend,
+    open_loop: Option<OpenLoopSchedule>,
+    ts: f64,
+    /// Ticks so far: the open-loop schedule follows the run's time through restarts.
+    k: usize,
+}
+
+enum PresetBackend {
+    Sil(Box<ControlLoop>),
+    Pil(Box<PilLoop>),
+}
+
+impl PresetController {
+    /// Designs the scene's controller and starts it on `backend`.
+    pub fn start(scene: &Scene, backend: &Backend) -> Result<PresetController, String> {
+        let plan = plan(scene)?;
+        let config = plan.loop_config;
+        Ok(PresetController {
+            backend: match backend {
+                Backend::Sil => PresetBackend::Sil(Box::new(ControlLoop::new(config))),
+                Backend::Pil { elf } => PresetBackend::Pil(Box::new(PilLoop::start(elf, &config)?)),
+            },
+            open_loop: plan.open_loop,
+            ts: f64::from(config.model.ts),
+            k: 0,
+        })
+    }
+}
+
+impl Controller for PresetController {
+    fn tick(&mut self, raw: &[[f32; 2]], setpoint: [f32; 2]) -> TickOutput {
+        let manual = self.open_loop.as_ref().map(|s| s.at(self.k as f64 * self.ts));
+        self.k += 1;
+        match &mut self.backend {
+            PresetBackend::Sil(c) => {
+                if let Some(u) = manual {
+                    c.set_manual_input(u);
+                }
+                c.tick(raw, setpoint)
+            }
+            PresetBackend::Pil(p) => {
+                if let Some(u) = manual {
+                    p.set_manual_input(u);
+                }
+                Controller::tick(p.as_mut(), raw, setpoint)
+            }
+        }
+    }
+
+    fn reset(&mut self) {
+        match &mut self.backend {
+            PresetBackend::Sil(c) => Controller::reset(c.as_mut()),
+            PresetBackend::Pil(p) => p.reset(),
+        }
+    }
+
+    fn failure(&self) -> Option<&str> {
+        match &self.backend {
+            PresetBackend::Sil(_) => None,
+            PresetBackend::Pil(p) => p.failure(),
+        }
+    }
 }

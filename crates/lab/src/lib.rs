@@ -13,9 +13,11 @@ pub mod runner;
 pub mod scene;
 pub mod schedule;
 pub mod schema;
+pub mod session;
 pub mod sweep;
 pub mod trace;
 pub mod verdict;
 
-pub use runner::{Backend, End, RunOptions, RunResult, run, run_on, run_with};
+pub use runner::{Backend, End, RunOptions, RunResult, drive, run, run_on, run_with};
+pub use session::{Command, Twin};
 pub use scene::{Scene, SceneError};

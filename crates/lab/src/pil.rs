@@ -5,7 +5,7 @@
 //! cross as their bits, so a PIL run can be compared with a SIL run bit for bit.
 
 use ballplate_control::wire::{CONFIG_WORDS_MAX, TICK_WORDS, decode_tick, encode_config};
-use ballplate_control::{LoopConfig, TickOutput};
+use ballplate_control::{ControlLoop, Controller, LoopConfig, TickOutput};
 use std::fmt::Write as _;
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
@@ -35,6 +35,12 @@ pub struct PilLoop {
     to: ChildStdin,
     from: BufReader<ChildStdout>,
     line: String,
+    /// The configuration as sent, for a restart.
+    config_words: Vec<u32>,
+    /// The first failure of the link; every later tick returns the neutral output.
+    failure: Option<String>,
+    /// What a tick returns once the link has failed: the level plate, nothing seen.
+    neutral: TickOutput,
 }
 
 impl PilLoop {
@@ -68,26 +74,38 @@ impl PilLoop {
         let (Some(to), Some(from)) = (child.stdin.take(), child.stdout.take()) else {
             return Err("qemu-system-arm gave no pipes".into());
         };
+        let mut words = vec![0u32; CONFIG_WORDS_MAX];
+        let n = encode_config(config, &mut words)
+            .ok_or("the configuration does not fit the wire format")?;
+        words.truncate(n);
         let mut pil = PilLoop {
             child,
             to,
             from: BufReader::new(from),
             line: String::new(),
+            config_words: words,
+            failure: None,
+            neutral: ControlLoop::new(*config).tick(&[], [0.0; 2]),
         };
-        let mut words = vec![0u32; CONFIG_WORDS_MAX];
-        let n = encode_config(config, &mut words)
-            .ok_or("the configuration does not fit the wire format")?;
-        pil.send('C', &words[..n])?;
-        match pil.reply()?.as_str() {
-            "OK" => Ok(pil),
+        pil.configure()?;
+        Ok(pil)
+    }
+
+    /// Builds the image's control loop from the configuration (power-up state).
+    fn configure(&mut self) -> Result<(), String> {
+        let words = std::mem::take(&mut self.config_words);
+        let sent = self.send('C', &words);
+        self.config_words = words;
+        sent?;
+        match self.reply()?.as_str() {
+            "OK" => Ok(()),
             other => Err(format!(
                 "the PIL image refused the configuration: {other:?}"
             )),
         }
     }
 
-    /// One control period on the emulated MCU.
-    pub fn tick(&mut self, raw: &[[f32; 2]], setpoint: [f32; 2]) -> Result<TickOutput, String> {
+    fn tick_once(&mut self, raw: &[[f32; 2]], setpoint: [f32; 2]) -> Result<TickOutput, String> {
         let mut words = Vec::with_capacity(3 + 2 * raw.len());
         words.extend([
             setpoint[0].to_bits(),
@@ -108,12 +126,20 @@ impl PilLoop {
             .ok_or_else(|| format!("the PIL image answered {reply:?} to a tick"))
     }
 
-    /// Servo-arm angles for an open-loop controller.
-    pub fn set_manual_input(&mut self, u: [f32; 2]) -> Result<(), String> {
-        self.send('M', &[u[0].to_bits(), u[1].to_bits()])?;
-        match self.reply()?.as_str() {
-            "OK" => Ok(()),
-            other => Err(format!("the PIL image answered {other:?} to an input")),
+    /// Servo-arm angles for an open-loop controller (a broken link is latched, as for a tick).
+    pub fn set_manual_input(&mut self, u: [f32; 2]) {
+        if self.failure.is_some() {
+            return;
+        }
+        let result = self
+            .send('M', &[u[0].to_bits(), u[1].to_bits()])
+            .and_then(|()| self.reply());
+        match result {
+            Ok(r) if r == "OK" => {}
+            Ok(other) => {
+                self.failure = Some(format!("the PIL image answered {other:?} to an input"));
+            }
+            Err(e) => self.failure = Some(e),
         }
     }
 
@@ -137,6 +163,36 @@ impl PilLoop {
             Ok(_) => Ok(self.line.trim().to_string()),
             Err(e) => Err(format!("the PIL link broke: {e}")),
         }
+    }
+}
+
+impl Controller for PilLoop {
+    /// The tick on the emulated MCU. A broken link is latched ([`Controller::failure`]) and
+    /// the tick then returns the loop's output at power-up (level plate, nothing seen).
+    fn tick(&mut self, raw: &[[f32; 2]], setpoint: [f32; 2]) -> TickOutput {
+        if self.failure.is_some() {
+            return self.neutral;
+        }
+        match self.tick_once(raw, setpoint) {
+            Ok(out) => out,
+            Err(e) => {
+                self.failure = Some(e);
+                self.neutral
+            }
+        }
+    }
+
+    /// A watchdog reset of the board: the image builds its loop from the configuration again.
+    fn reset(&mut self) {
+        if self.failure.is_none()
+            && let Err(e) = self.configure()
+        {
+            self.failure = Some(e);
+        }
+    }
+
+    fn failure(&self) -> Option<&str> {
+        self.failure.as_deref()
     }
 }
 

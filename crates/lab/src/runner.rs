@@ -1,20 +1,18 @@
-//! The closed loop, software in the loop: every control period the twin runs its physics
-//! steps with the compare values of the last tick, the panel gives one raw sample per step,
-//! and the `ballplate-control` tick — the firmware's own code — turns them into the next
-//! compare values. Nothing goes around the shared tick.
+//! The closed loop: every control period the twin ([`Twin`]) runs its physics steps with the
+//! compare values of the last tick, the panel gives one raw sample per step, and a
+//! [`Controller`] — the firmware's own `ControlLoop` for the presets, on the host or in the
+//! emulated MCU, or a user's — turns them into the next compare values. Nothing goes around
+//! the controller trait.
 
-use crate::controller::{ScenePlan, plan};
-use crate::faults::Injector;
-use crate::metrics::{self, Metrics};
-use crate::pil::PilLoop;
+use crate::controller::PresetController;
+use crate::metrics::Metrics;
 use crate::scene::Scene;
+use crate::session::{Command, Twin};
 use crate::trace::TraceRow;
-use ballplate_control::filters::no_touch_hold::is_touch;
-use ballplate_control::{ControlLoop, LoopConfig, TickOutput};
-use ballplate_twin::{Plant, RunEnd, StepSample};
+use ballplate_control::Controller;
+use ballplate_twin::{RunEnd, StepSample};
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Instant;
 
 /// How a run ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -51,6 +49,35 @@ pub struct RunResult {
     pub steps: Vec<StepSample>,
 }
 
+impl RunResult {
+    /// The object `ballplate run --json` prints: DESIGN.md's contract (`scene`, `controller`,
+    /// `end`, `duration_s`, `ise`, `settling_s`, `overshoot_pct`, `stalls`, `panel_dropouts`,
+    /// `physics_steps`, `wall_s`) plus the rest of the metrics.
+    pub fn to_json(&self) -> serde_json::Value {
+        let m = &self.metrics;
+        serde_json::json!({
+            "scene": self.scene,
+            "controller": self.controller,
+            "seed": self.seed,
+            "end": self.end.as_str(),
+            "duration_s": self.duration_s,
+            "ise": m.ise,
+            "settling_s": m.settling_s,
+            "settling_each_s": m.settling_each_s,
+            "overshoot_pct": m.overshoot_pct,
+            "steady_error_mm": m.steady_error_mm,
+            "stalls": m.stalls,
+            "stalled_s": m.stalled_s,
+            "panel_dropouts": m.panel_dropouts,
+            "rejected_samples": m.rejected_samples,
+            "control_effort_deg": m.control_effort_deg,
+            "envelope_ratio": m.envelope_ratio,
+            "physics_steps": self.physics_steps,
+            "wall_s": self.wall_s,
+        })
+    }
+}
+
 /// What a run keeps besides its 20 Hz trace.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct RunOptions {
@@ -67,38 +94,6 @@ pub enum Backend<'a> {
     Sil,
     /// Processor in the loop: the shared tick in the firmware's `pil` image under QEMU.
     Pil { elf: &'a Path },
-}
-
-/// The controller the loop ticks: the same `ControlLoop::tick` either way.
-enum Controller {
-    Sil(Box<ControlLoop>),
-    Pil(PilLoop),
-}
-
-impl Controller {
-    fn start(backend: &Backend, config: &LoopConfig) -> Result<Controller, String> {
-        Ok(match backend {
-            Backend::Sil => Controller::Sil(Box::new(ControlLoop::new(*config))),
-            Backend::Pil { elf } => Controller::Pil(PilLoop::start(elf, config)?),
-        })
-    }
-
-    fn tick(&mut self, raw: &[[f32; 2]], setpoint: [f32; 2]) -> Result<TickOutput, String> {
-        match self {
-            Controller::Sil(c) => Ok(c.tick(raw, setpoint)),
-            Controller::Pil(p) => p.tick(raw, setpoint),
-        }
-    }
-
-    fn set_manual_input(&mut self, u: [f32; 2]) -> Result<(), String> {
-        match self {
-            Controller::Sil(c) => {
-                c.set_manual_input(u);
-                Ok(())
-            }
-            Controller::Pil(p) => p.set_manual_input(u),
-        }
-    }
 }
 
 /// Runs a scene (software in the loop) with its own seed, or `seed` when given.
@@ -118,131 +113,38 @@ pub fn run_with(
     backend: Backend,
     options: RunOptions,
 ) -> Result<RunResult, String> {
-    let started = Instant::now();
-    let seed = seed.unwrap_or(scene.seed);
-    let ScenePlan {
-        loop_config,
-        open_loop,
-        controller_name,
-    } = plan(scene)?;
-    let ts = f64::from(loop_config.model.ts);
-    let steps_per_period = crate::scene::steps_per_period(ts, scene.plant.physics.dt_s)?;
-    let start = [
-        scene.initial.ball_mm[0] * 1e-3,
-        scene.initial.ball_mm[1] * 1e-3,
-    ];
-    let used = scene.filters.samples_per_period.unwrap_or(steps_per_period);
-    if used > steps_per_period {
-        return Err(format!(
-            "filters.samples_per_period = {used}: a period has only {steps_per_period} panel samples"
-        ));
-    }
-    let mut plant = Plant::new(&scene.plant, start, seed).map_err(|e| e.to_string())?;
-    if scene.initial.drop_mm > 0.0 {
-        plant.place_ball_above(start, scene.initial.drop_mm * 1e-3);
-    }
+    let mut twin = Twin::new(scene, seed)?;
+    let mut controller = PresetController::start(scene, &backend)?;
     if options.physics_rate {
-        plant.record_steps();
+        twin.record_physics_steps();
     }
-    let mut control = Controller::start(&backend, &loop_config)?;
-    let mut faults = Injector::new(scene.resolved_faults()?, seed, scene.plant.physics.dt_s);
-    let periods = (scene.duration_s / ts).round() as usize;
-    let mut samples = vec![[0.0f32; 2]; steps_per_period];
-    let mut have_samples = false;
-    let mut last_report = None;
-    let mut trace = Vec::with_capacity(periods);
-    let mut end = End::Completed;
+    drive(&mut twin, &mut controller, options.stop)
+}
 
-    for k in 0..periods {
-        if options.stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
-            end = End::Interrupted;
+/// Drives `twin` to its end with `controller`, ticked once a period through the one
+/// [`Controller`] interface, and returns the run. The controller restarts where a
+/// `controller_reset` fault strikes; `stop`, read before every period, ends the run as
+/// [`End::Interrupted`]. A controller that reports a failure ends it with that message.
+pub fn drive(
+    twin: &mut Twin,
+    controller: &mut dyn Controller,
+    stop: Option<&AtomicBool>,
+) -> Result<RunResult, String> {
+    while !twin.is_done() {
+        if stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
+            twin.interrupt();
             break;
         }
-        let t = k as f64 * ts;
-        // Faults keep the plant's own clock (whole physics steps), not k · T_s, which carries
-        // T_s through f32 and drifts from it by ~1e-9 s a period.
-        let t_plant = plant.time();
-        if !faults.is_empty() && faults.before_period(t_plant, &mut plant).reset {
-            // A watchdog reset: the firmware starts again, as at power-up.
-            control = Controller::start(&backend, &loop_config)?;
+        let period = twin.period();
+        if period.reset_controller {
+            controller.reset();
         }
-        let setpoint = scene.setpoints.at(t);
-        if let Some(u) = open_loop.as_ref().map(|s| s.at(t)) {
-            control.set_manual_input(u)?;
+        let setpoint = [period.setpoint[0] as f32, period.setpoint[1] as f32];
+        let out = controller.tick(period.raw, setpoint);
+        if let Some(e) = controller.failure() {
+            return Err(e.to_string());
         }
-        // The last `used` samples of the period: the panel is read that many times.
-        let raw: &[[f32; 2]] = if have_samples {
-            &samples[steps_per_period - used..]
-        } else {
-            &[]
-        };
-        let out = control.tick(raw, [setpoint[0] as f32, setpoint[1] as f32])?;
-        let truth = plant.truth();
-        let cal = loop_config.calibration;
-        let last_raw = raw.last().copied().unwrap_or([f32::NAN; 2]);
-        let panel_pos = std::array::from_fn(|n| {
-            let c = last_raw[n];
-            if is_touch(c, cal.full_scale_counts) {
-                f64::from(cal.position(n, c))
-            } else {
-                f64::NAN
-            }
-        });
-        let kalman = out.estimate.map_or([f64::NAN; 4], |x| x.map(f64::from));
-        let report: Option<ballplate_twin::PeriodReport> = last_report.take();
-        trace.push(TraceRow {
-            t,
-            setpoint,
-            true_pos: truth.ball_plate_pos,
-            true_vel: truth.ball_plate_vel,
-            ball_world: truth.ball_world,
-            ball_rotation: truth.ball_rotation,
-            panel_pos,
-            filtered_pos: out.filtered.position.map(|p| p.map_or(f64::NAN, f64::from)),
-            kalman,
-            u_cmd: out.u.map(f64::from),
-            compare: out.compare,
-            u_actual: truth.servo_angle,
-            plate_tilt: truth.plate_tilt,
-            normal_force: report
-                .as_ref()
-                .map_or(truth.normal_force, |r| r.mean_normal_force),
-            dropouts: u32::from(out.filtered.no_touch),
-            rejected: u32::from(out.filtered.rejected),
-            displaced: report.as_ref().map_or(0, |r| r.displaced),
-            stalled: false,
-            contact: truth.contact,
-            fault: faults.active(t_plant, ts),
-            flags: out.flags,
-        });
-        let compare = faults.deliver(t_plant, out.compare);
-        let rep = plant.step_period(compare, &mut samples);
-        faults.corrupt_samples(t_plant, &mut samples, &cal);
-        have_samples = true;
-        if let Some(e) = rep.end {
-            end = End::Plant(e);
-            break;
-        }
-        last_report = Some(rep);
+        twin.step(Command::Compare(out.compare), Some(&out));
     }
-
-    let settings = scene.metrics.settings();
-    let changes = scene.setpoints.change_times(scene.duration_s, ts);
-    let flags = metrics::stall_flags(&trace, &settings);
-    for (row, flag) in trace.iter_mut().zip(flags) {
-        row.stalled = flag;
-    }
-    let metrics = metrics::compute(&trace, &changes, &settings, end == End::Completed);
-    Ok(RunResult {
-        scene: scene.name.clone(),
-        controller: controller_name,
-        seed,
-        end,
-        duration_s: trace.last().map_or(0.0, |r| r.t + ts),
-        trace,
-        metrics,
-        physics_steps: plant.physics_steps(),
-        steps: plant.take_step_log(),
-        wall_s: started.elapsed().as_secs_f64(),
-    })
+    Ok(twin.result())
 }

@@ -13,6 +13,7 @@ pub mod geometry;
 pub mod high_rate;
 pub mod readback;
 pub mod rrd;
+mod run_files;
 
 pub use atomic::{folder_of, partial_path, probe_folder, write_atomically};
 pub use csv::{CSV_HEADER, write_csv};
@@ -21,3 +22,4 @@ pub use geometry::{Geometry, RunMeta};
 pub use high_rate::{PHYSICS_STEP, read_rrd_scalars};
 pub use readback::{EntitySummary, RrdSummary, read_rrd_summary};
 pub use rrd::{APPLICATION_ID, SIM_TIME, write_rrd, write_rrd_with_steps};
+pub use run_files::write_run_files;
