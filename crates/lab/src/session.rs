@@ -31,7 +31,7 @@ use crate::metrics;
 use crate::runner::{End, RunResult};
 use crate::scene::Scene;
 use crate::trace::TraceRow;
-use ballplate_control::filters::PanelFilter;
+use ballplate_control::filters::{FilteredPosition, PanelFilter};
 use ballplate_control::filters::no_touch_hold::is_touch;
 use ballplate_control::pwm::compare_values;
 use ballplate_control::{FilterConfig, PanelCalibration, PwmScaling, TickOutput};
@@ -64,6 +64,11 @@ pub struct Period<'a> {
     /// A `controller_reset` fault strikes now: the controller starts again from power-up
     /// before this tick ([`ballplate_control::Controller::reset`]).
     pub reset_controller: bool,
+    /// The paper's sample filters (§4.1: no-touch hold, jump rejection, mean or median of the
+    /// scene's `[filters]`) on `raw`, run by the twin for every controller alike: what the
+    /// firmware's filters would make of these samples (the trace's filtered position when the
+    /// controller reports none).
+    pub filtered: FilteredPosition,
 }
 
 /// What one period did to the ball and the panel, besides the samples.
@@ -95,6 +100,8 @@ impl PeriodEvents {
 pub struct StepOutcome<'a> {
     /// The period's raw panel samples the controller will be given next, ADC counts [x, y].
     pub raw: &'a [[f32; 2]],
+    /// The paper's sample filters on `raw` (see [`Period::filtered`]).
+    pub filtered: FilteredPosition,
     /// Ground truth at the end of the period (not available on a rig).
     pub truth: Truth,
     /// The period's events.
@@ -126,6 +133,8 @@ struct State {
     /// The paper's filter chain on the panel samples, for the trace of a controller that
     /// does not report its own filtered position (so every controller is measured alike).
     metric_filter: PanelFilter,
+    /// The metric filter's output for the last period's samples.
+    filtered: FilteredPosition,
     samples: Vec<[f32; 2]>,
     have_samples: bool,
     last_report: Option<PeriodReport>,
@@ -264,6 +273,7 @@ impl Twin {
             setpoint: self.scene.setpoints.at(s.k as f64 * self.ts),
             raw,
             reset_controller: s.reset_controller,
+            filtered: s.filtered,
         }
     }
 
@@ -288,6 +298,7 @@ impl Twin {
             } else {
                 &[]
             },
+            filtered: s.filtered,
             truth: s.plant.truth(),
             events: PeriodEvents {
                 dropouts: report.dropouts,
@@ -379,7 +390,7 @@ impl Twin {
         });
         // The paper's filters measure every controller's run the same way; a controller's own
         // record takes their place in the trace when it reports one.
-        let own = s.metric_filter.filter_period(raw);
+        let own = s.filtered;
         let (filtered_pos, kalman, u_cmd, dropouts, rejected, flags) = match record {
             Some(out) => (
                 out.filtered.position.map(|p| p.map_or(f64::NAN, f64::from)),
@@ -433,6 +444,9 @@ impl Twin {
         let rep = s.plant.step_period(delivered, &mut s.samples);
         s.faults.corrupt_samples(t_plant, &mut s.samples, &cal);
         s.have_samples = true;
+        s.filtered = s
+            .metric_filter
+            .filter_period(&s.samples[self.steps_per_period - self.used..]);
         s.k += 1;
         if let Some(e) = rep.end {
             s.end = Some(End::Plant(e));
@@ -459,10 +473,14 @@ impl State {
         if scene.initial.drop_mm > 0.0 {
             plant.place_ball_above(start, scene.initial.drop_mm * 1e-3);
         }
+        let mut metric_filter = PanelFilter::new(*filters, calibration);
+        // The first tick has no samples: what the filters make of none.
+        let filtered = metric_filter.filter_period(&[]);
         Ok(State {
             plant,
             faults: Injector::new(scene.resolved_faults()?, seed, scene.plant.physics.dt_s),
-            metric_filter: PanelFilter::new(*filters, calibration),
+            metric_filter,
+            filtered,
             samples: vec![[0.0f32; 2]; steps_per_period],
             have_samples: false,
             last_report: None,
