@@ -66,32 +66,64 @@ fn literal_and_reduced_mpc_give_the_same_run() {
 }
 
 #[test]
-fn breakaway_resistance_barely_changes_the_mpc2_stall() {
-    // With μ_s = 3 μ_r the ball is held on steeper tilts while nothing moves, but every servo
-    // step unseats it (see the scene). So the stalls stay within one of the paper plant's, and
-    // a dent fifty times deeper than the rolling value gives the same run as three times: what
-    // ends a stall is a servo step, not the drive outgrowing μ_s.
-    let base = study("mpc2_breakaway");
-    let paper = run(
-        &ballplate_tests::paper_on_ideal_lab("fig04_mpc2", &[]),
-        None,
-    )
-    .unwrap();
-    let (b, p) = (&base.metrics, &paper.metrics);
-    assert!(
-        b.stalls > 0 && b.stalls.abs_diff(p.stalls) <= 1,
-        "{} vs {}",
-        b.stalls,
-        p.stalls
-    );
+fn breakaway_resistance_lengthens_the_mpc2_stall_into_stick_slip() {
+    // The paper (§5): MPC2's ball "stops a few millimeters under or over the set-point", its
+    // mild moves "unable to overcome the static friction force … for a few seconds. After that
+    // time, the ball moves and stops on the other side." With the ball held in its dent up to
+    // μ_s while the servos move the plate, a breakaway resistance above the rolling one holds
+    // it longer: the disturbance model must wind the tilt up to tan Φ = μ_s, and the ball that
+    // breaks away then rolls against μ_r only, past the set-point, and sticks on the far side.
+    let sticky = study("mpc2_breakaway");
     let mut scene = Scene::load(&ballplate_tests::repo_path(
         "scenes/studies/mpc2_breakaway.toml",
     ))
     .unwrap();
-    scene.plant.ball.static_rolling_resistance = Some(0.05);
-    let deep = run(&scene, None).unwrap();
-    assert_eq!(deep.metrics.stalls, b.stalls);
-    assert_eq!((deep.metrics.ise.x, deep.metrics.ise.y), (b.ise.x, b.ise.y));
+    scene.plant.ball.static_rolling_resistance = None;
+    let plain = run(&scene, None).unwrap();
+    let (s, p) = (&sticky.metrics, &plain.metrics);
+    eprintln!(
+        "measured: μ_s = 3 μ_r: {} stalls, {:.2} s; μ_s = μ_r: {} stalls, {:.2} s",
+        s.stalls, s.stalled_s, p.stalls, p.stalled_s
+    );
+    assert!(
+        s.stalled_s > p.stalled_s + 2.0,
+        "stalled {} s vs {} s",
+        s.stalled_s,
+        p.stalled_s
+    );
+    // Stick-slip, on one set-point held 50 s: the ball rests (below 0.5 mm/s for at least
+    // 0.5 s) off the set-point, breaks away, and rests again on the other side.
+    let held = study("mpc2_stick_slip");
+    let rests = rests_off_setpoint(&held.trace, 0);
+    eprintln!("measured: stick-slip rests on x, error mm: {rests:.2?}");
+    let sides = rests.windows(2).filter(|w| w[0].signum() != w[1].signum()).count();
+    assert!(
+        rests.len() >= 4 && sides >= 3,
+        "rests {rests:?}: the ball does not stop on alternate sides"
+    );
+}
+
+/// The errors [mm] on `axis` at which the ball rested (speed below 0.5 mm/s for at least
+/// 10 periods) more than 0.5 mm off a held set-point.
+fn rests_off_setpoint(rows: &[ballplate_lab::trace::TraceRow], axis: usize) -> Vec<f64> {
+    let mut rests = Vec::new();
+    let mut start: Option<usize> = None;
+    for (i, r) in rows.iter().enumerate() {
+        let still = r.true_vel[axis].abs() < 5e-4;
+        match (still, start) {
+            (true, None) => start = Some(i),
+            (false, Some(s)) | (true, Some(s)) if !still || i + 1 == rows.len() => {
+                let a = &rows[s];
+                let e = (a.true_pos[axis] - a.setpoint[axis]) * 1e3;
+                if i - s >= 10 && e.abs() > 0.5 && a.setpoint == r.setpoint {
+                    rests.push(e);
+                }
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    rests
 }
 
 #[test]

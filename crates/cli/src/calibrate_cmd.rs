@@ -1,9 +1,9 @@
-//! `ballplate calibrate <calib.toml> [--out DIR] [--jobs N] [--seed N] [--json]`: fits one
-//! plant to a rig's observations and writes `DIR/plant.toml` (a scene fragment for `--plant`),
+//! `ballplate calibrate <calib.toml> [--out DIR] [--jobs N] [--seed N] [--at PLANT] [--json]`:
+//! fits one plant to a rig's observations (or, with `--at`, reports at given values) and writes `DIR/plant.toml` (a scene fragment for `--plant`),
 //! `DIR/report.md` and `DIR/report.json`.
 
 use crate::Failure;
-use crate::output::{ready_dir, write_atomically};
+use crate::output::ready_dir;
 use ballplate_lab::calibrate::{self, Calibration, Progress, report::Report};
 use ballplate_lab::overrides::Override;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -17,6 +17,7 @@ pub fn run(
     out: &Path,
     jobs: Option<usize>,
     seed: u64,
+    at: Option<&Path>,
     json: bool,
     base: &[Override],
 ) -> Result<(), Failure> {
@@ -49,29 +50,23 @@ pub fn run(
             );
         }
     };
-    let fit = calibrate::calibrate(&cal, seed, jobs, &progress)
-        .map_err(|e| Failure::other(format!("{}: {e}", path.display())))?;
+    let fit = match at {
+        Some(plant) => {
+            let overrides = ballplate_lab::overrides::load_plant_file(plant)
+                .map_err(|e| Failure::input(e.0))?;
+            let values = calibrate::values_in(&cal, &overrides)
+                .map_err(|e| Failure::input(format!("{}: {e}", plant.display())))?;
+            calibrate::assess(&cal, values, jobs)
+        }
+        None => calibrate::calibrate(&cal, seed, jobs, &progress),
+    }
+    .map_err(|e| Failure::other(format!("{}: {e}", path.display())))?;
     bar.finish_and_clear();
     let wall_s = started.elapsed().as_secs_f64();
     let report = Report::new(&cal, &fit).map_err(Failure::other)?;
 
-    let mut obj = serde_json::to_value(&report).map_err(|e| Failure::other(e.to_string()))?;
-    obj["sensitivity"] = json!(
-        report
-            .parameters
-            .iter()
-            .map(|p| (p.key.clone(), json!(p.sensitivity.curvature)))
-            .collect::<serde_json::Map<_, _>>()
-    );
-    // The files hold only what the seed decides, so the same file and seed write the same
-    // bytes; the wall time goes to the terminal.
-    let file_text = serde_json::to_string_pretty(&obj).unwrap_or_default();
-    write_atomically(&out.join("plant.toml"), report.plant_toml.as_bytes())?;
-    write_atomically(&out.join("report.md"), report.to_markdown().as_bytes())?;
-    write_atomically(
-        &out.join("report.json"),
-        format!("{file_text}\n").as_bytes(),
-    )?;
+    report.write(out).map_err(Failure::from)?;
+    let mut obj = report.to_json().map_err(Failure::from)?;
     if json {
         obj["wall_s"] = json!(wall_s);
         obj["out"] = json!(out.display().to_string());

@@ -8,6 +8,9 @@ use ballplate_lab::controller::design_options;
 use std::path::Path;
 
 pub fn run(target: &str, json: bool, emit: Option<&Path>) -> Result<(), Failure> {
+    if let Some(path) = emit {
+        crate::output::ready_file(path)?;
+    }
     let (preset, options) = if target.ends_with(".toml") || Path::new(target).is_file() {
         let scene = Scene::load(Path::new(target)).map_err(|e| Failure::input(e.0))?;
         let preset = Preset::from_name(&scene.controller.preset)

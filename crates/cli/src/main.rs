@@ -9,7 +9,6 @@ mod design_cmd;
 mod faults_cmd;
 mod interrupt;
 mod output;
-mod paper;
 mod parallel;
 mod plot_cmd;
 mod replay_cmd;
@@ -17,9 +16,6 @@ mod rig_log_cmd;
 mod run_cmd;
 mod scene_cmd;
 mod sweep_cmd;
-mod sweep_journal;
-mod sweep_manifest;
-mod sweep_merge;
 
 use ballplate_lab::overrides::Override;
 use clap::{Parser, Subcommand};
@@ -206,6 +202,10 @@ enum Command {
         /// Seed of the particle swarm; the same seed gives the same fit.
         #[arg(long, default_value_t = 0)]
         seed: u64,
+        /// No search: the report at this plant file's values of the fitted keys (re-measures a
+        /// committed calibration on today's physics).
+        #[arg(long, value_name = "PLANT")]
+        at: Option<PathBuf>,
         #[arg(long)]
         json: bool,
         #[command(flatten)]
@@ -245,6 +245,18 @@ impl LabArgs {
 pub struct Failure {
     pub code: u8,
     pub message: String,
+}
+
+impl From<ballplate_lab::LabError> for Failure {
+    /// Bad input exits 2, a stop 128 + the signal (what was kept said in the message), the
+    /// rest 1.
+    fn from(e: ballplate_lab::LabError) -> Self {
+        match e.kind {
+            ballplate_lab::ErrorKind::Input => Failure::input(e.message),
+            ballplate_lab::ErrorKind::Interrupted => interrupt::failure(e.message),
+            ballplate_lab::ErrorKind::Other => Failure::other(e.message),
+        }
+    }
 }
 
 impl Failure {
@@ -367,7 +379,7 @@ fn main() -> ExitCode {
         } => lab
             .overrides()
             .and_then(|o| sweep_cmd::run(&sweep, &out, jobs, shard, json, &o)),
-        Command::SweepMerge { dirs, out } => sweep_merge::run(&dirs, &out),
+        Command::SweepMerge { dirs, out } => sweep_cmd::merge(&dirs, &out),
         Command::Faults {
             dir,
             out,
@@ -398,11 +410,12 @@ fn main() -> ExitCode {
             out,
             jobs,
             seed,
+            at,
             json,
             lab,
-        } => lab
-            .overrides()
-            .and_then(|o| calibrate_cmd::run(&calibration, &out, jobs, seed, json, &o)),
+        } => lab.overrides().and_then(|o| {
+            calibrate_cmd::run(&calibration, &out, jobs, seed, at.as_deref(), json, &o)
+        }),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

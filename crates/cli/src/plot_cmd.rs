@@ -27,6 +27,8 @@ pub fn run(a: &PlotArgs) -> Result<(), Failure> {
         .out
         .clone()
         .unwrap_or_else(|| a.csv[0].with_extension("png"));
+    // A picture that cannot be written is refused before anything is read or drawn.
+    crate::output::ready_file(&out)?;
     if !a.entity.is_empty() {
         return plot_recording(a, &out);
     }

@@ -5,10 +5,16 @@
 #![allow(clippy::needless_range_loop)]
 pub mod calibrate;
 pub mod controller;
+pub mod error;
 pub mod faults;
+pub mod files;
 pub mod metrics;
 pub mod overrides;
+pub mod paper;
+pub mod parallel;
 pub mod pil;
+pub mod replay;
+pub mod rig_log;
 pub mod runner;
 pub mod scene;
 pub mod schedule;
@@ -20,4 +26,5 @@ pub mod verdict;
 
 pub use runner::{Backend, End, RunOptions, RunResult, drive, run, run_on, run_with};
 pub use session::{Command, Twin};
+pub use error::{ErrorKind, LabError};
 pub use scene::{Scene, SceneError};

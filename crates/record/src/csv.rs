@@ -11,7 +11,7 @@ use std::path::Path;
 use ballplate_lab::trace::TraceRow;
 
 use crate::RecordError;
-use crate::atomic::write_atomically;
+use ballplate_lab::files::write_atomically;
 
 /// The header line, without the line end (the schema lives with the trace it writes).
 pub use ballplate_lab::trace::CSV_HEADER;

@@ -5,7 +5,6 @@
 //! file is never presented as good. [`read_rrd_summary`] decodes a recording with Rerun's own
 //! decoder, for tests and checks.
 
-mod atomic;
 mod blueprint;
 pub mod csv;
 mod error;
@@ -15,7 +14,7 @@ pub mod readback;
 pub mod rrd;
 mod run_files;
 
-pub use atomic::{folder_of, partial_path, probe_folder, write_atomically};
+pub use ballplate_lab::files::{folder_of, partial_path, probe_folder, write_atomically};
 pub use csv::{CSV_HEADER, write_csv};
 pub use error::RecordError;
 pub use geometry::{Geometry, RunMeta};

@@ -38,7 +38,7 @@ use rerun::{
 };
 
 use crate::RecordError;
-use crate::atomic::write_atomically;
+use ballplate_lab::files::write_atomically;
 use crate::geometry::{RunMeta, plate_rotation};
 
 /// Application id of every ballplate recording; the viewer keys blueprints on it.

@@ -59,6 +59,8 @@ pub struct Fit {
     pub best: Evaluation,
     pub sensitivity: Vec<Sensitivity>,
     pub seed: u64,
+    /// The values came from a search (false: given, [`assess`]).
+    pub searched: bool,
 }
 
 /// Objective evaluations a calibration makes: the swarm's, the re-run of the best point and
@@ -91,57 +93,115 @@ pub fn calibrate(
     };
     pool.install(|| {
         let (values, _, searched) = optimise::search(problem, seed)?;
-        let best = objective::evaluate(cal, &values)?;
-        let profile: Vec<(usize, f64)> = (0..cal.fit.len())
-            .flat_map(|i| [(i, -PROFILE_STEP), (i, PROFILE_STEP)])
-            .collect();
-        let side: Vec<Option<f64>> = profile
-            .par_iter()
-            .map(|&(i, step)| {
-                let f = &cal.fit[i];
-                let v = values[i] + step * f.range();
-                if v < f.min - 1e-12 || v > f.max + 1e-12 {
-                    return Ok(None);
-                }
-                let mut x = values.clone();
-                x[i] = v.clamp(f.min, f.max);
-                objective::evaluate(cal, &x).map(|e| Some(e.objective))
-            })
-            .collect::<Result<_, String>>()?;
-        let f0 = best.objective;
-        let sensitivity = cal
-            .fit
-            .iter()
-            .enumerate()
-            .map(|(i, f)| {
-                let (minus, plus) = (side[2 * i], side[2 * i + 1]);
-                let rise = [minus, plus]
-                    .iter()
-                    .flatten()
-                    .map(|v| v - f0)
-                    .fold(f64::INFINITY, f64::min);
-                let h2 = PROFILE_STEP * PROFILE_STEP;
-                let curvature = match (minus, plus) {
-                    (Some(m), Some(p)) => (m - 2.0 * f0 + p) / h2,
-                    _ => 2.0 * rise / h2,
-                };
-                Sensitivity {
-                    key: f.key.clone(),
-                    minus,
-                    plus,
-                    rise,
-                    curvature,
-                    pinned: rise > Sensitivity::PINNED_RISE * f0 + 1e-3,
-                }
-            })
-            .collect();
-        Ok(Fit {
-            objective: best.objective,
-            values,
-            evaluations: searched + 1 + side.iter().filter(|s| s.is_some()).count(),
-            best,
-            sensitivity,
-            seed,
+        assess_values(cal, values, Some(searched), seed)
+    })
+}
+
+/// The report of `cal` at given plant `values` (in the order of the file's `[[fit]]`), with no
+/// search: the evaluation there and the profile around it. Re-measures a committed calibration
+/// on today's physics.
+pub fn assess(cal: &Calibration, values: Vec<f64>, jobs: Option<usize>) -> Result<Fit, String> {
+    if values.len() != cal.fit.len() {
+        return Err(format!(
+            "{} values for {} fitted keys",
+            values.len(),
+            cal.fit.len()
+        ));
+    }
+    let mut pool = rayon::ThreadPoolBuilder::new();
+    if let Some(j) = jobs {
+        pool = pool.num_threads(j.max(1));
+    }
+    let pool = pool
+        .build()
+        .map_err(|e| format!("cannot start the worker threads: {e}"))?;
+    pool.install(|| assess_values(cal, values, None, 0))
+}
+
+/// The values a plant file (`overrides`) gives the fitted keys of `cal`: `KEY` or, for
+/// `KEY[i]`, component i of `KEY`'s array (a single number stands for both axes).
+pub fn values_in(cal: &Calibration, overrides: &[crate::overrides::Override]) -> Result<Vec<f64>, String> {
+    cal.fit
+        .iter()
+        .map(|f| {
+            let (base, index) = match f.key.split_once('[') {
+                Some((b, i)) => (b, i.trim_end_matches(']').parse::<usize>().ok()),
+                None => (f.key.as_str(), None),
+            };
+            let value = overrides
+                .iter()
+                .rev()
+                .find(|o| o.key == f.key || o.key == base)
+                .map(|o| match (&o.value, index) {
+                    (toml::Value::Array(a), Some(i)) if o.key == base => a.get(i).cloned(),
+                    (v, _) => Some(v.clone()),
+                })
+                .ok_or_else(|| format!("the plant file gives no value for {}", f.key))?;
+            value
+                .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
+                .ok_or_else(|| format!("{}: not a number in the plant file", f.key))
         })
+        .collect()
+}
+
+/// The evaluation at `values` and the profile around it.
+fn assess_values(
+    cal: &Calibration,
+    values: Vec<f64>,
+    searched: Option<usize>,
+    seed: u64,
+) -> Result<Fit, String> {
+    let best = objective::evaluate(cal, &values)?;
+    let profile: Vec<(usize, f64)> = (0..cal.fit.len())
+        .flat_map(|i| [(i, -PROFILE_STEP), (i, PROFILE_STEP)])
+        .collect();
+    let side: Vec<Option<f64>> = profile
+        .par_iter()
+        .map(|&(i, step)| {
+            let f = &cal.fit[i];
+            let v = values[i] + step * f.range();
+            if v < f.min - 1e-12 || v > f.max + 1e-12 {
+                return Ok(None);
+            }
+            let mut x = values.clone();
+            x[i] = v.clamp(f.min, f.max);
+            objective::evaluate(cal, &x).map(|e| Some(e.objective))
+        })
+        .collect::<Result<_, String>>()?;
+    let f0 = best.objective;
+    let sensitivity = cal
+        .fit
+        .iter()
+        .enumerate()
+        .map(|(i, f)| {
+            let (minus, plus) = (side[2 * i], side[2 * i + 1]);
+            let rise = [minus, plus]
+                .iter()
+                .flatten()
+                .map(|v| v - f0)
+                .fold(f64::INFINITY, f64::min);
+            let h2 = PROFILE_STEP * PROFILE_STEP;
+            let curvature = match (minus, plus) {
+                (Some(m), Some(p)) => (m - 2.0 * f0 + p) / h2,
+                _ => 2.0 * rise / h2,
+            };
+            Sensitivity {
+                key: f.key.clone(),
+                minus,
+                plus,
+                rise,
+                curvature,
+                pinned: rise > Sensitivity::PINNED_RISE * f0 + 1e-3,
+            }
+        })
+        .collect();
+    Ok(Fit {
+        objective: best.objective,
+        values,
+        evaluations: searched.unwrap_or(0) + 1 + side.iter().filter(|s| s.is_some()).count(),
+        best,
+        sensitivity,
+        seed,
+        searched: searched.is_some(),
     })
 }

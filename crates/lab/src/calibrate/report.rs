@@ -63,6 +63,8 @@ pub struct Report {
     pub calibration: String,
     pub description: String,
     pub seed: u64,
+    /// The values came from the search (false: re-measured at given values, no search).
+    pub searched: bool,
     pub evaluations: usize,
     pub objective: f64,
     pub fitted: BTreeMap<String, f64>,
@@ -280,6 +282,7 @@ impl Report {
             calibration: cal.path.display().to_string(),
             description: cal.description.clone(),
             seed: fit.seed,
+            searched: fit.searched,
             evaluations: fit.evaluations,
             objective: fit.objective,
             fitted: cal
@@ -306,12 +309,22 @@ impl Report {
         if !self.description.is_empty() {
             let _ = writeln!(s, "{}\n", self.description.trim());
         }
-        let _ = writeln!(
-            s,
-            "Seed {}, {} objective evaluations, objective at the fit **{:.4}** (weighted mean \
-             cost per observation: a factor e off or a wrong flag costs 1).\n",
-            self.seed, self.evaluations, self.objective
-        );
+        if self.searched {
+            let _ = writeln!(
+                s,
+                "Seed {}, {} objective evaluations, objective at the fit **{:.4}** (weighted \
+                 mean cost per observation: a factor e off or a wrong flag costs 1).\n",
+                self.seed, self.evaluations, self.objective
+            );
+        } else {
+            let _ = writeln!(
+                s,
+                "Re-measured at the plant's values, no search ({} objective evaluations: the \
+                 point and its profile); objective **{:.4}** (weighted mean cost per \
+                 observation: a factor e off or a wrong flag costs 1).\n",
+                self.evaluations, self.objective
+            );
+        }
         if let Some(rho) = self.spearman_ise {
             let _ = writeln!(
                 s,
@@ -463,5 +476,32 @@ mod tests {
         let r = spearman(&a, &[1.0, 5.0, 5.0, 9.0]).unwrap();
         assert!((r - 0.948_683_298).abs() < 1e-6, "{r}");
         assert_eq!(spearman(&a[..2], &a[..2]), None);
+    }
+}
+
+impl Report {
+    /// The object `ballplate calibrate --json` prints and `report.json` holds: the report with
+    /// `sensitivity` {key: curvature}.
+    pub fn to_json(&self) -> Result<serde_json::Value, crate::LabError> {
+        let mut obj =
+            serde_json::to_value(self).map_err(|e| crate::LabError::other(e.to_string()))?;
+        obj["sensitivity"] = serde_json::json!(
+            self.parameters
+                .iter()
+                .map(|p| (p.key.clone(), serde_json::json!(p.sensitivity.curvature)))
+                .collect::<serde_json::Map<_, _>>()
+        );
+        Ok(obj)
+    }
+
+    /// Writes `out/plant.toml` (a scene fragment for `--plant`), `out/report.md` and
+    /// `out/report.json`, each atomically. They hold only what the fit's seed decides, so the
+    /// same file and seed write the same bytes.
+    pub fn write(&self, out: &std::path::Path) -> Result<(), crate::LabError> {
+        use crate::files::write_file;
+        let text = serde_json::to_string_pretty(&self.to_json()?).unwrap_or_default();
+        write_file(&out.join("plant.toml"), self.plant_toml.as_bytes())?;
+        write_file(&out.join("report.md"), self.to_markdown().as_bytes())?;
+        write_file(&out.join("report.json"), format!("{text}\n").as_bytes())
     }
 }

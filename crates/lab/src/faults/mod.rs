@@ -9,6 +9,7 @@ pub mod injector;
 pub mod outcome;
 pub mod panel;
 pub mod spec;
+pub mod table;
 
 pub use injector::Injector;
 pub use outcome::{FaultOutcome, fault_outcome, fault_span};

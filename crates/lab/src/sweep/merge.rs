@@ -1,10 +1,9 @@
-//! `ballplate sweep-merge DIR... [--out DIR]`: joins the shard tables (`sweep_I_of_N.csv` with
-//! their manifests) found in the folders into `sweep.csv`, byte for byte the table an unsharded
-//! run writes. Refused: shards of different sweeps (their hashes differ), of different shard
+//! Joining the shard tables of one sweep (`sweep_I_of_N.csv` with their manifests) found in
+//! some folders into `sweep.csv`, byte for byte the table an unsharded run writes. Refused: shards of different sweeps (their hashes differ), of different shard
 //! counts, a shard given twice or missing, a table that no longer matches its manifest.
 
-use crate::Failure;
-use crate::sweep_manifest::{Manifest, sha256_hex, write_table};
+use crate::error::LabError;
+use super::manifest::{Manifest, sha256_hex, write_table};
 use std::path::{Path, PathBuf};
 
 /// One shard as found: its manifest, the manifest's path and the table's text.
@@ -14,12 +13,24 @@ struct Shard {
     csv: String,
 }
 
-pub fn run(dirs: &[PathBuf], out: &Path) -> Result<(), Failure> {
+/// What a merge wrote.
+#[derive(Clone, Debug)]
+pub struct Merged {
+    /// Shards joined.
+    pub shards: usize,
+    /// Rows (runs) in the table.
+    pub points: usize,
+    /// The table written (`OUT/sweep.csv`, its manifest beside it).
+    pub file: PathBuf,
+}
+
+/// Joins the shards found in `dirs` into `out/sweep.csv` (and its manifest).
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Merged, LabError> {
     let mut shards = Vec::new();
     for dir in dirs {
         let found = find_shards(dir)?;
         if found.is_empty() {
-            return Err(Failure::input(format!(
+            return Err(LabError::input(format!(
                 "{}: no shard (sweep_I_of_N.manifest.json) in this folder",
                 dir.display()
             )));
@@ -32,14 +43,14 @@ pub fn run(dirs: &[PathBuf], out: &Path) -> Result<(), Failure> {
     for s in &shards {
         let m = &s.manifest;
         if m.sweep != first.manifest.sweep || m.points != first.manifest.points {
-            return Err(Failure::input(format!(
+            return Err(LabError::input(format!(
                 "{}: a shard of another sweep than {} (the hashes of the expanded sweeps differ)",
                 s.path.display(),
                 first.path.display()
             )));
         }
         if m.shard_count != count || m.shard_index >= count {
-            return Err(Failure::input(format!(
+            return Err(LabError::input(format!(
                 "{}: shard {}/{}, but {} is one of {count} shards",
                 s.path.display(),
                 m.shard_index,
@@ -48,7 +59,7 @@ pub fn run(dirs: &[PathBuf], out: &Path) -> Result<(), Failure> {
             )));
         }
         if let Some(other) = by_index[m.shard_index] {
-            return Err(Failure::input(format!(
+            return Err(LabError::input(format!(
                 "{}: shard {}/{count} given twice (also {})",
                 s.path.display(),
                 m.shard_index,
@@ -62,7 +73,7 @@ pub fn run(dirs: &[PathBuf], out: &Path) -> Result<(), Failure> {
         .map(|i| format!("{i}/{count}"))
         .collect();
     if !missing.is_empty() {
-        return Err(Failure::input(format!(
+        return Err(LabError::input(format!(
             "{}: shard(s) {} of this sweep missing",
             first.path.display(),
             missing.join(", ")
@@ -75,7 +86,7 @@ pub fn run(dirs: &[PathBuf], out: &Path) -> Result<(), Failure> {
     for s in by_index.iter().flatten() {
         let mut lines = s.csv.lines();
         if lines.next() != Some(header) {
-            return Err(Failure::input(format!(
+            return Err(LabError::input(format!(
                 "{}: its table's columns differ from {}'s",
                 s.path.display(),
                 first.path.display()
@@ -90,7 +101,7 @@ pub fn run(dirs: &[PathBuf], out: &Path) -> Result<(), Failure> {
             match index {
                 Some(i) if rows[i].is_none() => rows[i] = Some(line),
                 _ => {
-                    return Err(Failure::input(format!(
+                    return Err(LabError::input(format!(
                         "{}: row {line:?} is not one of this shard's points",
                         s.path.display()
                     )));
@@ -101,7 +112,7 @@ pub fn run(dirs: &[PathBuf], out: &Path) -> Result<(), Failure> {
     let mut csv = format!("{header}\n");
     for (i, row) in rows.iter().enumerate() {
         let row = row.ok_or_else(|| {
-            Failure::input(format!(
+            LabError::input(format!(
                 "{}: point {i} has no row in its shard's table",
                 first.path.display()
             ))
@@ -109,25 +120,20 @@ pub fn run(dirs: &[PathBuf], out: &Path) -> Result<(), Failure> {
         csv.push_str(row);
         csv.push('\n');
     }
-    std::fs::create_dir_all(out).map_err(|e| {
-        Failure::input(format!(
-            "{}: cannot create the output folder: {e}",
-            out.display()
-        ))
-    })?;
+    crate::files::ready_dir(out)?;
     let file = write_table(out, &first.manifest.sweep, (0, 1), points, points, &csv)?;
-    println!(
-        "{count} shards, {points} runs merged into {}",
-        file.display()
-    );
-    Ok(())
+    Ok(Merged {
+        shards: count,
+        points,
+        file,
+    })
 }
 
 /// The shards in `dir`: every `sweep_I_of_N.manifest.json` with its table, checked against
 /// the manifest's hash. (`sweep.manifest.json`, a whole table, is not a shard.)
-fn find_shards(dir: &Path) -> Result<Vec<Shard>, Failure> {
+fn find_shards(dir: &Path) -> Result<Vec<Shard>, LabError> {
     let entries = std::fs::read_dir(dir)
-        .map_err(|e| Failure::input(format!("{}: cannot read the folder: {e}", dir.display())))?;
+        .map_err(|e| LabError::input(format!("{}: cannot read the folder: {e}", dir.display())))?;
     let mut paths: Vec<PathBuf> = entries
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| {
@@ -140,24 +146,24 @@ fn find_shards(dir: &Path) -> Result<Vec<Shard>, Failure> {
     let mut shards = Vec::new();
     for path in paths {
         let text = std::fs::read_to_string(&path).map_err(|e| {
-            Failure::input(format!("{}: cannot read the manifest: {e}", path.display()))
+            LabError::input(format!("{}: cannot read the manifest: {e}", path.display()))
         })?;
         let manifest: Manifest = serde_json::from_str(&text).map_err(|e| {
-            Failure::input(format!("{}: not a sweep manifest: {e}", path.display()))
+            LabError::input(format!("{}: not a sweep manifest: {e}", path.display()))
         })?;
         let table = dir.join(&manifest.csv);
         let bytes = std::fs::read(&table).map_err(|e| {
-            Failure::input(format!("{}: cannot read the table: {e}", table.display()))
+            LabError::input(format!("{}: cannot read the table: {e}", table.display()))
         })?;
         if sha256_hex(&bytes) != manifest.csv_sha256 {
-            return Err(Failure::input(format!(
+            return Err(LabError::input(format!(
                 "{}: the table no longer matches its manifest {} (changed or cut)",
                 table.display(),
                 path.display()
             )));
         }
         let csv = String::from_utf8(bytes).map_err(|_| {
-            Failure::input(format!("{}: the table is not UTF-8 text", table.display()))
+            LabError::input(format!("{}: the table is not UTF-8 text", table.display()))
         })?;
         shards.push(Shard {
             manifest,

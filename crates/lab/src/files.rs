@@ -1,10 +1,14 @@
 //! Files appear complete or not at all: the bytes go to `<path>.partial`, are synced, and only
-//! then renamed over `path`. A crash or an error mid-way leaves no file that looks good.
+//! then renamed over `path`. A crash or an error mid-way leaves no file that looks good. And an
+//! output place that cannot take a file is refused before any work ([`ready_dir`],
+//! [`ready_file`]), so every verb that writes fails early, in one line.
 
 use std::ffi::OsString;
 use std::fs;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
+
+use crate::error::LabError;
 
 /// `<path>.partial`, beside the destination so the final rename never crosses file systems.
 pub fn partial_path(path: &Path) -> PathBuf {
@@ -124,4 +128,47 @@ mod tests {
         let e = probe_folder(&file.join("sub")).unwrap_err();
         assert_eq!(e.kind(), std::io::ErrorKind::NotADirectory, "{e}");
     }
+}
+
+/// Creates the output folder if need be and proves it takes a file (not read-only, not full),
+/// so a bad output folder is refused before any physics runs.
+pub fn ready_dir(dir: &Path) -> Result<(), LabError> {
+    fs::create_dir_all(dir).map_err(|e| {
+        LabError::input(format!(
+            "{}: cannot create the output folder: {e}",
+            dir.display()
+        ))
+    })?;
+    probe_folder(dir).map_err(|e| {
+        LabError::input(format!(
+            "{}: cannot write into the output folder: {e}",
+            dir.display()
+        ))
+    })
+}
+
+/// Proves an output file can be written: not a folder, in an existing folder that takes a
+/// file (the file itself is written later, atomically).
+pub fn ready_file(path: &Path) -> Result<(), LabError> {
+    if path.is_dir() {
+        return Err(LabError::input(format!(
+            "{}: is a folder, not a file",
+            path.display()
+        )));
+    }
+    let dir = folder_of(path);
+    probe_folder(dir).map_err(|e| {
+        LabError::input(format!(
+            "{}: cannot write into {}: {e}",
+            path.display(),
+            dir.display()
+        ))
+    })
+}
+
+/// [`write_atomically`] with the error as bad input naming the file (the place was probed
+/// before the work; a failure now is the disk's).
+pub fn write_file(path: &Path, bytes: &[u8]) -> Result<(), LabError> {
+    write_atomically(path, bytes)
+        .map_err(|e| LabError::input(format!("{}: cannot write the file: {e}", path.display())))
 }

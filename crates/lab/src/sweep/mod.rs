@@ -13,6 +13,16 @@
 //! values = [0.0, 5.0]
 //! ```
 
+pub mod journal;
+pub mod manifest;
+pub mod merge;
+pub mod run;
+pub mod table;
+
+pub use journal::Entry;
+pub use merge::{Merged, merge};
+pub use run::{SweepOptions, SweepOutcome, run_preset, run_sweep};
+
 use crate::overrides::{self, Override};
 use crate::scene::{Scene, SceneError};
 use schemars::JsonSchema;

@@ -6,9 +6,9 @@
 //! sweep or another build is refused, not mixed in. The journal is removed once the table is
 //! written.
 
-use crate::Failure;
-use crate::output::write_atomically;
-use crate::sweep_manifest::sha256_hex;
+use crate::error::LabError;
+use crate::files::write_file as write_atomically;
+use super::manifest::sha256_hex;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::collections::BTreeSet;
@@ -57,14 +57,19 @@ fn check(sweep: &str, build: &str, e: &Entry) -> String {
     sha256_hex(text.as_bytes())[..16].to_string()
 }
 
-/// Which build of ballplate is running: a hash of its own executable, so a journal written
-/// before a rebuild (other physics, other metrics) is not mixed with new rows.
-pub fn build_id() -> String {
-    std::env::current_exe()
-        .and_then(std::fs::read)
-        .map_or_else(|_| "unknown".into(), |b| sha256_hex(&b)[..16].to_string())
+/// Which build of ballplate is running: a hash of the file that holds it (the `ballplate`
+/// executable, the Python extension), so a journal written before a rebuild (other physics,
+/// other metrics) is not mixed with new rows.
+pub fn build_id(binary: &Path) -> String {
+    std::fs::read(binary).map_or_else(|_| "unknown".into(), |b| sha256_hex(&b)[..16].to_string())
 }
 
+/// [`build_id`] of the running executable.
+pub fn this_build() -> String {
+    std::env::current_exe().map_or_else(|_| "unknown".into(), |p| build_id(&p))
+}
+
+/// The journal of one sweep, open for appending.
 pub struct Journal {
     path: PathBuf,
     sweep: String,
@@ -74,14 +79,15 @@ pub struct Journal {
 
 impl Journal {
     /// Opens the journal at `path` for `sweep` (its hash) and returns it with the entries it
-    /// already holds for the points in `wanted`. Lines that fail their check (a run cut short)
-    /// are dropped with a message; a journal of another sweep or build is refused.
+    /// already holds for the points in `wanted`, and how many lines it dropped. Lines that fail
+    /// their check (a run cut short) are dropped and the journal rewritten without them; a
+    /// journal of another sweep or build is refused.
     pub fn open(
         path: &Path,
         sweep: &str,
         build: &str,
         wanted: &BTreeSet<usize>,
-    ) -> Result<(Journal, BTreeMap<usize, Entry>), Failure> {
+    ) -> Result<(Journal, BTreeMap<usize, Entry>, usize), LabError> {
         let journal = Journal {
             path: path.to_path_buf(),
             sweep: sweep.into(),
@@ -91,10 +97,10 @@ impl Journal {
         let bytes = match std::fs::read(path) {
             Ok(b) => b,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-                return Ok((journal, BTreeMap::new()));
+                return Ok((journal, BTreeMap::new(), 0));
             }
             Err(e) => {
-                return Err(Failure::input(format!(
+                return Err(LabError::input(format!(
                     "{}: cannot read the journal: {e}",
                     path.display()
                 )));
@@ -116,7 +122,7 @@ impl Journal {
                 continue;
             }
             if line.sweep != sweep {
-                return Err(Failure::input(format!(
+                return Err(LabError::input(format!(
                     "{}: journal of another sweep (hash {}…, this sweep {}…): remove it or choose another --out",
                     path.display(),
                     &line.sweep[..12.min(line.sweep.len())],
@@ -124,7 +130,7 @@ impl Journal {
                 )));
             }
             if line.build != build {
-                return Err(Failure::input(format!(
+                return Err(LabError::input(format!(
                     "{}: journal written by another build of ballplate: remove it to run the sweep again with this one",
                     path.display()
                 )));
@@ -136,10 +142,6 @@ impl Journal {
             }
         }
         if dropped > 0 {
-            eprintln!(
-                "sweep: {}: {dropped} incomplete line(s) dropped; those runs are done again",
-                path.display()
-            );
             // Rewrite it with the good lines only, so appending starts on a fresh line.
             let mut kept = String::new();
             for e in done.values() {
@@ -147,21 +149,21 @@ impl Journal {
             }
             write_atomically(path, kept.as_bytes())?;
         }
-        Ok((journal, done))
+        Ok((journal, done, dropped))
     }
 
-    fn line(&self, entry: Entry) -> Result<String, Failure> {
+    fn line(&self, entry: Entry) -> Result<String, LabError> {
         let line = Line::new(&self.sweep, &self.build, entry);
-        let mut text = serde_json::to_string(&line).map_err(|e| Failure::other(e.to_string()))?;
+        let mut text = serde_json::to_string(&line).map_err(|e| LabError::other(e.to_string()))?;
         text.push('\n');
         Ok(text)
     }
 
     /// Appends one finished point in a single write.
-    pub fn append(&self, entry: &Entry) -> Result<(), Failure> {
+    pub fn append(&self, entry: &Entry) -> Result<(), LabError> {
         let text = self.line(entry.clone())?;
         let err = |e: std::io::Error| {
-            Failure::other(format!(
+            LabError::other(format!(
                 "{}: cannot write the journal: {e}",
                 self.path.display()
             ))
@@ -169,7 +171,7 @@ impl Journal {
         let mut file = self
             .file
             .lock()
-            .map_err(|_| Failure::other("the journal's lock is poisoned"))?;
+            .map_err(|_| LabError::other("the journal's lock is poisoned"))?;
         if file.is_none() {
             *file = Some(
                 std::fs::OpenOptions::new()
@@ -186,10 +188,10 @@ impl Journal {
     }
 
     /// Removes the journal once the table holds every row.
-    pub fn remove(self) -> Result<(), Failure> {
+    pub fn remove(self) -> Result<(), LabError> {
         drop(self.file);
         match std::fs::remove_file(&self.path) {
-            Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(Failure::other(format!(
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(LabError::other(format!(
                 "{}: cannot remove the journal: {e}",
                 self.path.display()
             ))),

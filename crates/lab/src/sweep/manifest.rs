@@ -3,9 +3,9 @@
 //! hash, the shard and the table's own hash. `sweep-merge` joins shards only when their
 //! manifests agree; a journal resumes only the sweep whose hash it carries.
 
-use crate::Failure;
-use crate::output::write_atomically;
-use ballplate_lab::sweep::SweepPoint;
+use crate::error::LabError;
+use crate::files::write_file as write_atomically;
+use super::SweepPoint;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use std::path::Path;
@@ -41,12 +41,12 @@ fn hex(bytes: &[u8]) -> String {
 /// The hash of the expanded sweep: the table's columns and, for every point of the whole grid,
 /// its index, grid values, seed and full scene (so a change of the base scene, a `--plant`
 /// file or a `--set` changes it as surely as a change of the sweep file).
-pub fn sweep_hash(all: &[SweepPoint], header: &str) -> Result<String, Failure> {
+pub fn sweep_hash(all: &[SweepPoint], header: &str) -> Result<String, LabError> {
     let mut h = Sha256::new();
     h.update(format!("ballplate sweep 1\n{header}\n").as_bytes());
     for p in all {
         let scene = serde_json::to_string(&p.scene)
-            .map_err(|e| Failure::other(format!("cannot write point {}: {e}", p.index)))?;
+            .map_err(|e| LabError::other(format!("cannot write point {}: {e}", p.index)))?;
         h.update(format!("{} {} {:?}\n{scene}\n", p.index, p.seed, p.values).as_bytes());
     }
     Ok(hex(&h.finalize()))
@@ -70,7 +70,7 @@ pub fn write_table(
     points: usize,
     rows: usize,
     csv: &str,
-) -> Result<std::path::PathBuf, Failure> {
+) -> Result<std::path::PathBuf, LabError> {
     let stem = stem(shard);
     let file = dir.join(format!("{stem}.csv"));
     write_atomically(&file, csv.as_bytes())?;
@@ -84,7 +84,7 @@ pub fn write_table(
         csv_sha256: sha256_hex(csv.as_bytes()),
     };
     let text =
-        serde_json::to_string_pretty(&manifest).map_err(|e| Failure::other(e.to_string()))?;
+        serde_json::to_string_pretty(&manifest).map_err(|e| LabError::other(e.to_string()))?;
     write_atomically(
         &dir.join(format!("{stem}.manifest.json")),
         format!("{text}\n").as_bytes(),

@@ -1,14 +1,17 @@
-//! The paper's published numbers (Tables 3 and 4) and its figure scenes, built in so that
-//! `ballplate replay` works from any folder.
+//! The paper's published numbers (Tables 3 and 4) and its figure scenes, built in so that a
+//! replay works from any folder. The verdicts on its claims are in [`crate::verdict`].
 
 /// One row of Tables 3 and 4. `None` settling = "impossible to determine".
 pub struct PaperRow {
+    /// The preset's name (`pi`, …, `mpc3`).
     pub controller: &'static str,
+    /// Table 3: ISE [x, y].
     pub ise: [f64; 2],
     /// [T_x avg, T_x max, T_y avg, T_y max], s.
     pub settling: Option<[f64; 4]>,
 }
 
+/// Tables 3 and 4, one row per controller.
 pub const TABLES: [PaperRow; 9] = [
     PaperRow {
         controller: "pi",
@@ -97,6 +100,7 @@ pub const SCENES: [(&str, &str); 9] = [
     ),
 ];
 
+/// The paper's row of a preset, if the paper tabulates it.
 pub fn row(controller: &str) -> Option<&'static PaperRow> {
     TABLES.iter().find(|r| r.controller == controller)
 }
