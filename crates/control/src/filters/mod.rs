@@ -171,32 +171,43 @@ fn steady<A: Averager>(
 ) -> [A; 2] {
     let (mut x, mut y) = (axes[0].last(), axes[1].last());
     let (near_x, near_y) = (axes[0].near(), axes[1].near());
-    // Whether both axes accepted a sample since the last rare one, which ends their streaks
-    // of rejections: one register to set instead of two counters to clear.
-    let mut both_accepted = false;
     // Dropouts on both axes: the common no-touch, one increment.
     let mut dropouts = 0u16;
-    for &[cx, cy] in samples {
+    // Whether both axes accepted a sample since the last rare one, which ends their streaks
+    // of rejections. Between rare samples every sample is common or a dropout, so that is
+    // whether the samples since outnumber the dropouts since: counted in the rare path alone,
+    // from the samples' addresses (the loop's own pointer, so no counter of its own) and the
+    // dropouts at the last rare sample (`mark`), which keeps the common sample free of any
+    // bookkeeping.
+    const SAMPLE: usize = core::mem::size_of::<[f32; 2]>();
+    let mut mark = (samples.as_ptr() as usize, 0u16);
+    let accepted_since = |mark: (usize, u16), at: usize, dropouts: u16| {
+        (at - mark.0) / SAMPLE > usize::from(dropouts - mark.1)
+    };
+    let mut it = samples.iter();
+    while let Some(&[cx, cy]) = it.next() {
         let touched = [touch.contains(cx), touch.contains(cy)];
         match touched {
             // The common sample: a touch on both axes, and no jump.
             [true, true] if near_x.contains(x, cx) && near_y.contains(y, cy) => {
                 (x, y) = (cx, cy);
-                both_accepted = true;
             }
             // A dropout (the films do not touch): both axes hold.
             [false, false] => dropouts += 1,
             // The rare samples, out of line on the filters in memory: a jump on some axis,
             [true, true] => {
-                write_back(axes, [x, y], both_accepted);
-                both_accepted = false;
+                // Where this sample is: the samples since the last rare one end before it.
+                let at = it.as_slice().as_ptr() as usize - SAMPLE;
+                write_back(axes, [x, y], accepted_since(mark, at, dropouts));
+                mark = (at + SAMPLE, dropouts);
                 out.rejected += u16::from(jump_sample([cx, cy], axes));
                 (x, y) = (axes[0].last(), axes[1].last());
             }
             // or a touch on one axis only.
             [x_touched, _] => {
-                write_back(axes, [x, y], both_accepted);
-                both_accepted = false;
+                let at = it.as_slice().as_ptr() as usize - SAMPLE;
+                write_back(axes, [x, y], accepted_since(mark, at, dropouts));
+                mark = (at + SAMPLE, dropouts);
                 one_axis_sample([cx, cy], x_touched, axes, out);
                 (x, y) = (axes[0].last(), axes[1].last());
             }
@@ -205,7 +216,8 @@ fn steady<A: Averager>(
         ax.push(x);
         ay.push(y);
     }
-    write_back(axes, [x, y], both_accepted);
+    let end = samples.as_ptr_range().end as usize;
+    write_back(axes, [x, y], accepted_since(mark, end, dropouts));
     out.no_touch += dropouts;
     for n in &mut out.no_touch_axis {
         *n += dropouts;
