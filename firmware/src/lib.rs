@@ -13,6 +13,7 @@ pub mod gains {
     include!(concat!(env!("OUT_DIR"), "/gains.rs"));
 }
 pub mod panel;
+pub mod pil_link;
 pub mod schedule;
 pub mod servo;
 pub mod telemetry_link;

@@ -37,6 +37,8 @@ pub struct PilLoop {
     line: String,
     /// The configuration as sent, for a restart.
     config_words: Vec<u32>,
+    /// Messages sent after the configuration (a user's controller's gains), for a restart.
+    extra: Vec<(char, Vec<u32>)>,
     /// The first failure of the link; every later tick returns the neutral output.
     failure: Option<String>,
     /// What a tick returns once the link has failed: the level plate, nothing seen.
@@ -46,6 +48,17 @@ pub struct PilLoop {
 impl PilLoop {
     /// Starts QEMU with `elf` and hands it `config`.
     pub fn start(elf: &Path, config: &LoopConfig) -> Result<PilLoop, String> {
+        Self::start_with(elf, config, Vec::new())
+    }
+
+    /// [`PilLoop::start`] for an image that takes more than the loop configuration: after the
+    /// `C` message, and again at every restart, each of `extra` is sent as a message (its
+    /// command letter and words, e.g. a user's controller's gains) and must be answered `OK`.
+    pub fn start_with(
+        elf: &Path,
+        config: &LoopConfig,
+        extra: Vec<(char, Vec<u32>)>,
+    ) -> Result<PilLoop, String> {
         if !elf.is_file() {
             return Err(format!(
                 "the PIL image {} does not exist; build it with `cd firmware && cargo build --release --bin pil` or point BALLPLATE_PIL_ELF at it",
@@ -84,6 +97,7 @@ impl PilLoop {
             from: BufReader::new(from),
             line: String::new(),
             config_words: words,
+            extra,
             failure: None,
             neutral: ControlLoop::new(*config).tick(&[], [0.0; 2]),
         };
@@ -98,11 +112,26 @@ impl PilLoop {
         self.config_words = words;
         sent?;
         match self.reply()?.as_str() {
-            "OK" => Ok(()),
-            other => Err(format!(
-                "the PIL image refused the configuration: {other:?}"
-            )),
+            "OK" => {}
+            other => {
+                return Err(format!(
+                    "the PIL image refused the configuration: {other:?}"
+                ));
+            }
         }
+        for i in 0..self.extra.len() {
+            let (command, words) = self.extra[i].clone();
+            self.send(command, &words)?;
+            match self.reply()?.as_str() {
+                "OK" => {}
+                other => {
+                    return Err(format!(
+                        "the PIL image refused the {command} message: {other:?}"
+                    ));
+                }
+            }
+        }
+        Ok(())
     }
 
     fn tick_once(&mut self, raw: &[[f32; 2]], setpoint: [f32; 2]) -> Result<TickOutput, String> {

@@ -1,0 +1,127 @@
+//! Your own controller on the twin: the LQI of this crate on a scene's plant, set-points, faults
+//! and seed, recorded and measured exactly as `ballplate run` records and measures the presets.
+//!
+//! ```sh
+//! cargo run --release --example custom_controller -- scenes/paper/fig11_lqr2.toml \
+//!     --set 'plant.plate.level_error_rad[1]=0.002' --json
+//! ```
+//!
+//! Copy this file and swap [`Lqi`] for your own [`ballplate_control::Controller`].
+
+use ballplate_lab::controller::design_options;
+use ballplate_lab::overrides::{self, load_plant_file, load_scene};
+use ballplate_lab::{Twin, drive};
+use ballplate_lqi::Lqi;
+use ballplate_lqi::design::{WEIGHTS, design_lqi};
+use ballplate_record::{folder_of, probe_folder, write_run_files};
+use clap::Parser;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// Runs the LQI example controller on a scene.
+#[derive(Parser)]
+struct Args {
+    /// The scene file (TOML).
+    scene: PathBuf,
+    /// Replace one scene key, KEY=VALUE (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// A plant fragment (plant.* keys), applied before --set.
+    #[arg(long)]
+    plant: Option<PathBuf>,
+    /// Seed of the panel noise and faults (default: the scene's).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Print the run's metrics as the JSON object of `ballplate run --json`.
+    #[arg(long)]
+    json: bool,
+    /// Write the Rerun recording here.
+    #[arg(long)]
+    rrd: Option<PathBuf>,
+    /// Write the run's table here.
+    #[arg(long)]
+    csv: Option<PathBuf>,
+}
+
+/// Exit code 2 and one line: bad input. Exit code 1: anything else.
+fn bad(message: impl ToString) -> (u8, String) {
+    (2, message.to_string())
+}
+
+fn main() -> ExitCode {
+    let args = match Args::try_parse() {
+        Ok(a) => a,
+        Err(e) if !e.use_stderr() => e.exit(), // --help
+        // clap's message is several lines; its first says what was wrong.
+        Err(e) => return fail(bad(e.to_string().lines().next().unwrap_or("bad arguments"))),
+    };
+    match run(&args) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => fail(e),
+    }
+}
+
+fn fail((code, message): (u8, String)) -> ExitCode {
+    eprintln!("{message}");
+    ExitCode::from(code)
+}
+
+fn run(args: &Args) -> Result<(), (u8, String)> {
+    // The scene as `ballplate run` reads it: --plant first, then every --set.
+    let mut set = match &args.plant {
+        Some(p) => load_plant_file(p).map_err(bad)?,
+        None => Vec::new(),
+    };
+    for s in &args.set {
+        set.push(overrides::parse(s).map_err(|e| bad(format!("--set {e}")))?);
+    }
+    let scene = load_scene(&args.scene, &set).map_err(bad)?;
+    // Refuse an output place that cannot take the file before any physics runs.
+    for out in [&args.rrd, &args.csv].into_iter().flatten() {
+        writable(out)?;
+    }
+
+    // The controller: designed from the scene's own plant (linkage, T_s, filters, limits).
+    let lqi = design_lqi(&design_options(&scene), &WEIGHTS)
+        .map_err(|e| bad(format!("{}: {e}", args.scene.display())))?;
+    let mut controller = Lqi::new(&lqi.loop_config, lqi.gains);
+
+    let mut twin = Twin::new(&scene, args.seed).map_err(bad)?;
+    twin.set_controller_name("lqi");
+    if args.rrd.is_some() {
+        twin.record_physics_steps();
+    }
+    let result = drive(&mut twin, &mut controller, None).map_err(|e| (1, e))?;
+    write_run_files(&scene, &result, args.rrd.as_deref(), args.csv.as_deref())
+        .map_err(|e| (1, e.to_string()))?;
+
+    if args.json {
+        println!("{}", result.to_json());
+    } else {
+        let m = &result.metrics;
+        println!(
+            "{} with lqi: {} after {:.2} s",
+            result.scene,
+            result.end.as_str(),
+            result.duration_s
+        );
+        println!("ISE x {:.1}  y {:.1}", m.ise.x, m.ise.y);
+        println!(
+            "steady-state error x {:.2} mm  y {:.2} mm",
+            m.steady_error_mm.x, m.steady_error_mm.y
+        );
+    }
+    Ok(())
+}
+
+fn writable(path: &Path) -> Result<(), (u8, String)> {
+    if path.is_dir() {
+        return Err(bad(format!("{}: is a folder, not a file", path.display())));
+    }
+    probe_folder(folder_of(path)).map_err(|e| {
+        bad(format!(
+            "{}: cannot write the file there: {e}",
+            path.display()
+        ))
+    })
+}
