@@ -1,0 +1,56 @@
+"""ballplate: the ball-on-plate digital twin (Zarzycki & Ławryńczuk, Sensors 2021) from Python.
+
+Everything here calls the library the ``ballplate`` command calls:
+
+* :func:`run` — one scene run as ``ballplate run`` runs it; ``.metrics`` is the dict
+  ``ballplate run --json`` prints, ``.table()`` the run CSV's columns, ``.save(rrd, csv)``
+  its files.
+* :class:`Twin` — the steppable twin, one control period per ``step``.
+* :class:`PresetController` — the firmware's control loop with a scene's preset.
+* ``gymnasium.make("ballplate/BallPlate-v0", scene=...)`` and
+  ``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")`` once this package is
+  imported (see :mod:`ballplate.env` and :mod:`ballplate.vector`).
+
+Bad input (a scene, a ``set`` key) raises ``ValueError`` with the command line's one-line
+message; Ctrl-C during a run raises ``KeyboardInterrupt`` and writes nothing.
+"""
+
+from ._ballplate import (
+    CSV_HEADER,
+    PresetController,
+    Run,
+    TickRecord,
+    Twin,
+    __version__,
+    load_scene as check,
+    run,
+)
+
+__all__ = [
+    "CSV_HEADER",
+    "PresetController",
+    "Run",
+    "TickRecord",
+    "Twin",
+    "__version__",
+    "check",
+    "run",
+]
+
+ENV_ID = "ballplate/BallPlate-v0"
+
+
+def _register() -> None:
+    try:
+        import gymnasium
+    except ImportError:  # the environments need gymnasium; the rest does not
+        return
+    if ENV_ID not in gymnasium.registry:
+        gymnasium.register(
+            id=ENV_ID,
+            entry_point="ballplate.env:BallPlateEnv",
+            vector_entry_point="ballplate.vector:BallPlateVectorEnv",
+        )
+
+
+_register()
