@@ -151,13 +151,18 @@ impl Twin {
             }
         };
         let record = record.map(|r| r.out);
-        let out = self.twin.step(command, record.as_ref());
+        let twin = &mut self.twin;
+        // The period's physics runs with the GIL released; what it returns is copied out.
+        let (raw, filtered, events, end, truth) = py.detach(|| {
+            let o = twin.step(command, record.as_ref());
+            (o.raw.to_vec(), o.filtered, o.events, o.end, o.truth)
+        });
         let d = PyDict::new(py);
-        d.set_item("raw", raw_array(py, out.raw))?;
-        filtered_into(&d, &out.filtered)?;
-        d.set_item("events", events_dict(py, &out.events)?)?;
-        d.set_item("end", out.end.map(|e| e.as_str()))?;
-        let truth = truth_dict(py, &out.truth)?;
+        d.set_item("raw", raw_array(py, &raw))?;
+        filtered_into(&d, &filtered)?;
+        d.set_item("events", events_dict(py, &events)?)?;
+        d.set_item("end", end.map(|e| e.as_str()))?;
+        let truth = truth_dict(py, &truth)?;
         Ok((d, truth))
     }
 
