@@ -242,6 +242,18 @@ impl Core {
     }
 }
 
+/// Steps `c` with `a` when `m`, else only reads its observation (a row the batch skips).
+fn step_or_observe(c: &mut Core, a: [f64; 2], m: bool) -> Result<StepOut, String> {
+    if m {
+        c.step(a)
+    } else {
+        Ok(StepOut {
+            obs: c.observation(),
+            ..StepOut::default()
+        })
+    }
+}
+
 fn shape_f64(v: Vec<f64>, n: usize) -> PyResult<Array2<f64>> {
     Array2::from_shape_vec((n, 2), v).map_err(|e| PyRuntimeError::new_err(e.to_string()))
 }
@@ -576,18 +588,18 @@ impl VecCore {
                     .par_iter_mut()
                     .zip(acts.par_iter())
                     .zip(mask.par_iter())
-                    .map(|((c, a), &m)| {
-                        if m {
-                            c.step(*a)
-                        } else {
-                            Ok(StepOut {
-                                obs: c.observation(),
-                                ..StepOut::default()
-                            })
-                        }
-                    })
+                    .map(|((c, a), &m)| step_or_observe(c, *a, m))
                     .collect()
             };
+            // One twin to step gains nothing from the pool and would pay its wake-up.
+            if mask.iter().filter(|&&m| m).count() <= 1 {
+                return cores
+                    .iter_mut()
+                    .zip(&acts)
+                    .zip(&mask)
+                    .map(|((c, a), &m)| step_or_observe(c, *a, m))
+                    .collect();
+            }
             match pool {
                 Some(p) => p.install(work),
                 None => work(),
