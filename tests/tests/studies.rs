@@ -96,7 +96,10 @@ fn breakaway_resistance_lengthens_the_mpc2_stall_into_stick_slip() {
     let held = study("mpc2_stick_slip");
     let rests = rests_off_setpoint(&held.trace, 0);
     eprintln!("measured: stick-slip rests on x, error mm: {rests:.2?}");
-    let sides = rests.windows(2).filter(|w| w[0].signum() != w[1].signum()).count();
+    let sides = rests
+        .windows(2)
+        .filter(|w| w[0].signum() != w[1].signum())
+        .count();
     assert!(
         rests.len() >= 4 && sides >= 3,
         "rests {rests:?}: the ball does not stop on alternate sides"

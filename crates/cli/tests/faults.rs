@@ -94,7 +94,7 @@ fn the_readme_table_is_what_the_command_prints() {
     );
     let table = String::from_utf8(out.stdout).unwrap();
     assert_eq!(table.lines().count(), 2 + 33, "{table}");
-    let readme = std::fs::read_to_string(repo().join("README.md")).unwrap();
+    let readme = std::fs::read_to_string(repo().join("scenes/faults/README.md")).unwrap();
     assert!(
         readme.contains(&table),
         "README.md's fault table is stale: run `ballplate faults scenes/faults` and paste\n{table}"

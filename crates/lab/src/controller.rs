@@ -7,7 +7,7 @@ use crate::pil::PilLoop;
 use crate::runner::Backend;
 use crate::scene::{OpenLoopStep, Scene};
 use ballplate_control::{
-    Averaging, ControlLoop, Constraints, Controller, ControllerGains, FilterConfig, LoopConfig,
+    Averaging, Constraints, ControlLoop, Controller, ControllerGains, FilterConfig, LoopConfig,
     PwmScaling, TickOutput,
 };
 use ballplate_design::{
@@ -221,7 +221,10 @@ impl PresetController {
 
 impl Controller for PresetController {
     fn tick(&mut self, raw: &[[f32; 2]], setpoint: [f32; 2]) -> TickOutput {
-        let manual = self.open_loop.as_ref().map(|s| s.at(self.k as f64 * self.ts));
+        let manual = self
+            .open_loop
+            .as_ref()
+            .map(|s| s.at(self.k as f64 * self.ts));
         self.k += 1;
         match &mut self.backend {
             PresetBackend::Sil(c) => {

@@ -24,7 +24,7 @@ pub mod sweep;
 pub mod trace;
 pub mod verdict;
 
-pub use runner::{Backend, End, RunOptions, RunResult, drive, run, run_on, run_with};
-pub use session::{Command, Twin};
 pub use error::{ErrorKind, LabError};
+pub use runner::{Backend, End, RunOptions, RunResult, drive, run, run_on, run_with};
 pub use scene::{Scene, SceneError};
+pub use session::{Command, Twin};

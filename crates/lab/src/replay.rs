@@ -71,26 +71,27 @@ pub struct Replay {
 /// scenes kept (passed to `on_run`), cut short and not started.
 pub fn replay(o: &ReplayOptions<'_>) -> Result<Replay, LabError> {
     let scenes = prepare(o.scenes, o.overrides)?;
-    let results = crate::parallel::map_until_stop(&scenes, o.jobs, o.stop, o.progress, |(stem, scene)| {
-        let options = RunOptions {
-            stop: o.stop,
-            ..RunOptions::default()
-        };
-        let r = run_with(scene, None, Backend::Sil, options)
-            .map_err(|e| LabError::input(format!("{stem}: {e}")))?;
-        if r.end == End::Interrupted {
-            return Ok::<_, LabError>(None);
-        }
-        let run = ReplayRun {
-            stem: stem.clone(),
-            scene: scene.clone(),
-            result: r,
-        };
-        // A finished run is written whole, even if a stop comes meanwhile: it takes
-        // milliseconds.
-        (o.on_run)(&run)?;
-        Ok(Some(run))
-    })?;
+    let results =
+        crate::parallel::map_until_stop(&scenes, o.jobs, o.stop, o.progress, |(stem, scene)| {
+            let options = RunOptions {
+                stop: o.stop,
+                ..RunOptions::default()
+            };
+            let r = run_with(scene, None, Backend::Sil, options)
+                .map_err(|e| LabError::input(format!("{stem}: {e}")))?;
+            if r.end == End::Interrupted {
+                return Ok::<_, LabError>(None);
+            }
+            let run = ReplayRun {
+                stem: stem.clone(),
+                scene: scene.clone(),
+                result: r,
+            };
+            // A finished run is written whole, even if a stop comes meanwhile: it takes
+            // milliseconds.
+            (o.on_run)(&run)?;
+            Ok(Some(run))
+        })?;
     let mut runs = Vec::new();
     let (mut kept, mut cut, mut not_started) = (Vec::new(), Vec::new(), Vec::new());
     for ((stem, _), r) in scenes.iter().zip(results) {

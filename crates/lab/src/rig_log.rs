@@ -10,8 +10,8 @@
 //! the ball's world position) are left empty.
 
 use crate::error::LabError;
-use ballplate_control::telemetry::{FRAME_MAX, FrameError, Record, decode_frame};
 use crate::trace::CSV_HEADER;
+use ballplate_control::telemetry::{FRAME_MAX, FrameError, Record, decode_frame};
 use std::fmt::Write as _;
 use std::io::Read;
 use std::path::Path;
@@ -87,7 +87,10 @@ impl FrameReader {
 
 /// Reads the telemetry of `source` (a byte file, or a serial device read until it is idle for
 /// 2 s) until its end or `records_max` records, and decodes it; `bytes` counts what was read.
-pub fn decode_source(source: &Path, records_max: Option<usize>) -> Result<(Decoded, usize), LabError> {
+pub fn decode_source(
+    source: &Path,
+    records_max: Option<usize>,
+) -> Result<(Decoded, usize), LabError> {
     if records_max == Some(0) {
         return Err(LabError::input("--records: expected at least 1"));
     }

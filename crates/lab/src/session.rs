@@ -31,8 +31,8 @@ use crate::metrics;
 use crate::runner::{End, RunResult};
 use crate::scene::Scene;
 use crate::trace::TraceRow;
-use ballplate_control::filters::{FilteredPosition, PanelFilter};
 use ballplate_control::filters::no_touch_hold::is_touch;
+use ballplate_control::filters::{FilteredPosition, PanelFilter};
 use ballplate_control::pwm::compare_values;
 use ballplate_control::{FilterConfig, PanelCalibration, PwmScaling, TickOutput};
 use ballplate_twin::{PeriodReport, Plant, RunEnd, Truth};
@@ -163,7 +163,14 @@ impl Twin {
         scene.resolved_faults()?;
         let seed = seed.unwrap_or(scene.seed);
         let periods = (scene.duration_s / ts).round() as usize;
-        let state = State::start(scene, seed, steps_per_period, periods, &cfg.filters, cfg.calibration)?;
+        let state = State::start(
+            scene,
+            seed,
+            steps_per_period,
+            periods,
+            &cfg.filters,
+            cfg.calibration,
+        )?;
         let mut twin = Twin {
             scene: scene.clone(),
             seed,
@@ -321,7 +328,10 @@ impl Twin {
     /// The run so far: its trace, metrics (stalls marked) and the physics steps kept.
     pub fn result(&mut self) -> RunResult {
         let settings = self.scene.metrics.settings();
-        let changes = self.scene.setpoints.change_times(self.scene.duration_s, self.ts);
+        let changes = self
+            .scene
+            .setpoints
+            .change_times(self.scene.duration_s, self.ts);
         let mut trace = self.state.trace.clone();
         let flags = metrics::stall_flags(&trace, &settings);
         for (row, flag) in trace.iter_mut().zip(flags) {

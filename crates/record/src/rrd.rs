@@ -38,8 +38,8 @@ use rerun::{
 };
 
 use crate::RecordError;
-use ballplate_lab::files::write_atomically;
 use crate::geometry::{RunMeta, plate_rotation};
+use ballplate_lab::files::write_atomically;
 
 /// Application id of every ballplate recording; the viewer keys blueprints on it.
 pub const APPLICATION_ID: &str = "ballplate";

@@ -149,7 +149,7 @@ pub fn resistance(s: &RollingState) -> Resistance {
     };
     let rolling_cap = s.mu_r * s.normal_force * s.radius;
     let hold_cap = s.mu_s.max(s.mu_r) * s.normal_force * s.radius;
-    if !(hold_cap > 0.0) {
+    if hold_cap.is_nan() || hold_cap <= 0.0 {
         return Resistance {
             torque: viscous,
             stuck: false,

@@ -162,7 +162,12 @@ fn after_breakaway_it_rolls_against_mu_r() {
     assert!(coasting.iter().all(|s| s.plate_tilt[0] == 0.0));
     let v = coasting.last().unwrap().ball_plate_vel[0];
     assert!(v > 0.0, "stopped too early");
-    assert_rolls_at(coasting, 0, -five_sevenths_g(&p) * mu_r, "coasting on the level plate");
+    assert_rolls_at(
+        coasting,
+        0,
+        -five_sevenths_g(&p) * mu_r,
+        "coasting on the level plate",
+    );
 }
 
 /// A plate that tilts and comes back, always within μ_s (4 μ_r), for 30 s of servo motion
@@ -184,7 +189,10 @@ fn a_plate_tilting_within_mu_s_leaves_the_ball_in_its_dent() {
     }
     let (travel, _) = swing(&lab(1.0, 0.0));
     eprintln!("measured: μ_s = μ_r: the same swing moves the ball {travel:.2e} m");
-    assert!(travel > 1e-3, "with μ_s = μ_r the ball should roll: {travel} m");
+    assert!(
+        travel > 1e-3,
+        "with μ_s = μ_r the ball should roll: {travel} m"
+    );
 }
 
 /// The swing of the test above; returns the largest and the final distance from the start.

@@ -120,7 +120,10 @@ pub fn assess(cal: &Calibration, values: Vec<f64>, jobs: Option<usize>) -> Resul
 
 /// The values a plant file (`overrides`) gives the fitted keys of `cal`: `KEY` or, for
 /// `KEY[i]`, component i of `KEY`'s array (a single number stands for both axes).
-pub fn values_in(cal: &Calibration, overrides: &[crate::overrides::Override]) -> Result<Vec<f64>, String> {
+pub fn values_in(
+    cal: &Calibration,
+    overrides: &[crate::overrides::Override],
+) -> Result<Vec<f64>, String> {
     cal.fit
         .iter()
         .map(|f| {

@@ -48,9 +48,10 @@ pub fn fault_rows(
         .iter()
         .flat_map(|(_, s)| s.faults.iter().map(|f| f.t_s))
         .fold(f64::INFINITY, f64::min);
-    let results = crate::parallel::map_until_stop(&scenes, jobs, None, progress, |(path, scene)| {
-        crate::run(scene, None).map_err(|e| format!("{}: {e}", path.display()))
-    })?;
+    let results =
+        crate::parallel::map_until_stop(&scenes, jobs, None, progress, |(path, scene)| {
+            crate::run(scene, None).map_err(|e| format!("{}: {e}", path.display()))
+        })?;
     let mut rows = Vec::new();
     for ((path, scene), result) in scenes.iter().zip(results) {
         let result = result

@@ -6,9 +6,9 @@
 //! sweep or another build is refused, not mixed in. The journal is removed once the table is
 //! written.
 
+use super::manifest::sha256_hex;
 use crate::error::LabError;
 use crate::files::write_file as write_atomically;
-use super::manifest::sha256_hex;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::collections::BTreeSet;

@@ -3,9 +3,9 @@
 //! hash, the shard and the table's own hash. `sweep-merge` joins shards only when their
 //! manifests agree; a journal resumes only the sweep whose hash it carries.
 
+use super::SweepPoint;
 use crate::error::LabError;
 use crate::files::write_file as write_atomically;
-use super::SweepPoint;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use std::path::Path;

@@ -2,8 +2,8 @@
 //! some folders into `sweep.csv`, byte for byte the table an unsharded run writes. Refused: shards of different sweeps (their hashes differ), of different shard
 //! counts, a shard given twice or missing, a table that no longer matches its manifest.
 
-use crate::error::LabError;
 use super::manifest::{Manifest, sha256_hex, write_table};
+use crate::error::LabError;
 use std::path::{Path, PathBuf};
 
 /// One shard as found: its manifest, the manifest's path and the table's text.

@@ -31,15 +31,12 @@ pub struct SweepOptions<'a> {
     /// Called with a line worth telling the user (a resume, dropped journal lines).
     pub notice: &'a (dyn Fn(&str) + Sync),
     /// Runs one point; [`run_preset`] runs the scene's preset. A user's controller goes here.
-    pub run_point: &'a (dyn Fn(&SweepPoint, Option<&'static AtomicBool>) -> Result<RunResult, String>
-             + Sync),
+    pub run_point:
+        &'a (dyn Fn(&SweepPoint, Option<&'static AtomicBool>) -> Result<RunResult, String> + Sync),
 }
 
 /// Runs a point's scene with its preset controller, software in the loop.
-pub fn run_preset(
-    p: &SweepPoint,
-    stop: Option<&'static AtomicBool>,
-) -> Result<RunResult, String> {
+pub fn run_preset(p: &SweepPoint, stop: Option<&'static AtomicBool>) -> Result<RunResult, String> {
     let options = RunOptions {
         stop,
         ..RunOptions::default()
