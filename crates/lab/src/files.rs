@@ -79,6 +79,51 @@ pub fn probe_folder(dir: &Path) -> Result<(), std::io::Error> {
     }
 }
 
+
+
+/// Creates the output folder if need be and proves it takes a file (not read-only, not full),
+/// so a bad output folder is refused before any physics runs.
+pub fn ready_dir(dir: &Path) -> Result<(), LabError> {
+    fs::create_dir_all(dir).map_err(|e| {
+        LabError::input(format!(
+            "{}: cannot create the output folder: {e}",
+            dir.display()
+        ))
+    })?;
+    probe_folder(dir).map_err(|e| {
+        LabError::input(format!(
+            "{}: cannot write into the output folder: {e}",
+            dir.display()
+        ))
+    })
+}
+
+/// Proves an output file can be written: not a folder, in an existing folder that takes a
+/// file (the file itself is written later, atomically).
+pub fn ready_file(path: &Path) -> Result<(), LabError> {
+    if path.is_dir() {
+        return Err(LabError::input(format!(
+            "{}: is a folder, not a file",
+            path.display()
+        )));
+    }
+    let dir = folder_of(path);
+    probe_folder(dir).map_err(|e| {
+        LabError::input(format!(
+            "{}: cannot write into {}: {e}",
+            path.display(),
+            dir.display()
+        ))
+    })
+}
+
+/// [`write_atomically`] with the error as bad input naming the file (the place was probed
+/// before the work; a failure now is the disk's).
+pub fn write_file(path: &Path, bytes: &[u8]) -> Result<(), LabError> {
+    write_atomically(path, bytes)
+        .map_err(|e| LabError::input(format!("{}: cannot write the file: {e}", path.display())))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -128,47 +173,4 @@ mod tests {
         let e = probe_folder(&file.join("sub")).unwrap_err();
         assert_eq!(e.kind(), std::io::ErrorKind::NotADirectory, "{e}");
     }
-}
-
-/// Creates the output folder if need be and proves it takes a file (not read-only, not full),
-/// so a bad output folder is refused before any physics runs.
-pub fn ready_dir(dir: &Path) -> Result<(), LabError> {
-    fs::create_dir_all(dir).map_err(|e| {
-        LabError::input(format!(
-            "{}: cannot create the output folder: {e}",
-            dir.display()
-        ))
-    })?;
-    probe_folder(dir).map_err(|e| {
-        LabError::input(format!(
-            "{}: cannot write into the output folder: {e}",
-            dir.display()
-        ))
-    })
-}
-
-/// Proves an output file can be written: not a folder, in an existing folder that takes a
-/// file (the file itself is written later, atomically).
-pub fn ready_file(path: &Path) -> Result<(), LabError> {
-    if path.is_dir() {
-        return Err(LabError::input(format!(
-            "{}: is a folder, not a file",
-            path.display()
-        )));
-    }
-    let dir = folder_of(path);
-    probe_folder(dir).map_err(|e| {
-        LabError::input(format!(
-            "{}: cannot write into {}: {e}",
-            path.display(),
-            dir.display()
-        ))
-    })
-}
-
-/// [`write_atomically`] with the error as bad input naming the file (the place was probed
-/// before the work; a failure now is the disk's).
-pub fn write_file(path: &Path, bytes: &[u8]) -> Result<(), LabError> {
-    write_atomically(path, bytes)
-        .map_err(|e| LabError::input(format!("{}: cannot write the file: {e}", path.display())))
 }

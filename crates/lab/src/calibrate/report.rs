@@ -463,21 +463,7 @@ fn check_fragment(cal: &Calibration, values: &[f64], text: &str) -> Result<(), S
     Ok(())
 }
 
-#[cfg(test)]
-mod tests {
-    use super::spearman;
 
-    #[test]
-    fn spearman_of_orders_and_ties() {
-        let a = [1.0, 2.0, 3.0, 4.0];
-        assert_eq!(spearman(&a, &[10.0, 20.0, 30.0, 40.0]), Some(1.0));
-        assert_eq!(spearman(&a, &[4.0, 3.0, 2.0, 1.0]), Some(-1.0));
-        // Ranks 1, 2.5, 2.5, 4 against 1..4: Pearson on ranks = 0.9487.
-        let r = spearman(&a, &[1.0, 5.0, 5.0, 9.0]).unwrap();
-        assert!((r - 0.948_683_298).abs() < 1e-6, "{r}");
-        assert_eq!(spearman(&a[..2], &a[..2]), None);
-    }
-}
 
 impl Report {
     /// The object `ballplate calibrate --json` prints and `report.json` holds: the report with
@@ -503,5 +489,21 @@ impl Report {
         write_file(&out.join("plant.toml"), self.plant_toml.as_bytes())?;
         write_file(&out.join("report.md"), self.to_markdown().as_bytes())?;
         write_file(&out.join("report.json"), format!("{text}\n").as_bytes())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::spearman;
+
+    #[test]
+    fn spearman_of_orders_and_ties() {
+        let a = [1.0, 2.0, 3.0, 4.0];
+        assert_eq!(spearman(&a, &[10.0, 20.0, 30.0, 40.0]), Some(1.0));
+        assert_eq!(spearman(&a, &[4.0, 3.0, 2.0, 1.0]), Some(-1.0));
+        // Ranks 1, 2.5, 2.5, 4 against 1..4: Pearson on ranks = 0.9487.
+        let r = spearman(&a, &[1.0, 5.0, 5.0, 9.0]).unwrap();
+        assert!((r - 0.948_683_298).abs() < 1e-6, "{r}");
+        assert_eq!(spearman(&a[..2], &a[..2]), None);
     }
 }

@@ -31,9 +31,13 @@ pub struct SweepOptions<'a> {
     /// Called with a line worth telling the user (a resume, dropped journal lines).
     pub notice: &'a (dyn Fn(&str) + Sync),
     /// Runs one point; [`run_preset`] runs the scene's preset. A user's controller goes here.
-    pub run_point:
-        &'a (dyn Fn(&SweepPoint, Option<&'static AtomicBool>) -> Result<RunResult, String> + Sync),
+    pub run_point: &'a PointRunner,
 }
+
+/// Runs one point of a sweep, stopping at the flag: the scene's preset ([`run_preset`]) or a
+/// user's controller.
+pub type PointRunner =
+    dyn Fn(&SweepPoint, Option<&'static AtomicBool>) -> Result<RunResult, String> + Sync;
 
 /// Runs a point's scene with its preset controller, software in the loop.
 pub fn run_preset(p: &SweepPoint, stop: Option<&'static AtomicBool>) -> Result<RunResult, String> {
