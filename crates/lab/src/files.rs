@@ -79,8 +79,6 @@ pub fn probe_folder(dir: &Path) -> Result<(), std::io::Error> {
     }
 }
 
-
-
 /// Creates the output folder if need be and proves it takes a file (not read-only, not full),
 /// so a bad output folder is refused before any physics runs.
 pub fn ready_dir(dir: &Path) -> Result<(), LabError> {

@@ -463,8 +463,6 @@ fn check_fragment(cal: &Calibration, values: &[f64], text: &str) -> Result<(), S
     Ok(())
 }
 
-
-
 impl Report {
     /// The object `ballplate calibrate --json` prints and `report.json` holds: the report with
     /// `sensitivity` {key: curvature}.
