@@ -77,13 +77,7 @@ pub fn calibrate(
     jobs: Option<usize>,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<Fit, String> {
-    let mut pool = rayon::ThreadPoolBuilder::new();
-    if let Some(j) = jobs {
-        pool = pool.num_threads(j.max(1));
-    }
-    let pool = pool
-        .build()
-        .map_err(|e| format!("cannot start the worker threads: {e}"))?;
+    let pool = worker_pool(jobs)?;
     let problem = Problem {
         cal,
         evaluations: AtomicUsize::new(0),
@@ -108,14 +102,18 @@ pub fn assess(cal: &Calibration, values: Vec<f64>, jobs: Option<usize>) -> Resul
             cal.fit.len()
         ));
     }
+    let pool = worker_pool(jobs)?;
+    pool.install(|| assess_values(cal, values, None, 0))
+}
+
+/// The evaluations' pool: `jobs` threads, default one per core.
+fn worker_pool(jobs: Option<usize>) -> Result<rayon::ThreadPool, String> {
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(j) = jobs {
         pool = pool.num_threads(j.max(1));
     }
-    let pool = pool
-        .build()
-        .map_err(|e| format!("cannot start the worker threads: {e}"))?;
-    pool.install(|| assess_values(cal, values, None, 0))
+    pool.build()
+        .map_err(|e| format!("cannot start the worker threads: {e}"))
 }
 
 /// The values a plant file (`overrides`) gives the fitted keys of `cal`: `KEY` or, for
