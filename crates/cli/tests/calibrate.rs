@@ -28,6 +28,8 @@ fn calibration(dir: &Path, fit: &str, obs: &str) -> String {
 }
 
 const FIT: &str = "[[fit]]\nkey = \"plant.ball.viscous_rolling_s\"\nmin = 0.0\nmax = 1.0\n";
+/// The breakaway resistance fitted as a ratio to the rolling one.
+const RATIO: &str = "[[fit]]\nkey = \"plant.ball.static_rolling_resistance\"\nratio_of = \"plant.ball.rolling_resistance\"\nmin = 1.0\nmax = 4.0\n[[fit]]\nkey = \"plant.ball.rolling_resistance\"\nmin = 0.001\nmax = 0.003\n";
 const TARGET: &str = "[[target]]\nscene = \"scene.toml\"\nmetric = \"ise.x\"\nvalue = 100.0\n";
 
 #[test]
@@ -84,6 +86,20 @@ fn bad_calibration_files_fail_in_one_line_before_running() {
             FIT.into(),
             "[[trajectory]]\nscene = \"scene.toml\"\ncsv = \"other.csv\"\n".into(),
             vec!["trajectory[0]", "other.csv", "schema"],
+        ),
+        (
+            RATIO.replacen("rolling_resistance\"\nmin", "viscous_rolling_s\"\nmin", 1),
+            TARGET.into(),
+            vec!["fit[0]", "ratio_of", "viscous_rolling_s"],
+        ),
+        (
+            RATIO.replace("min = 1.0", "min = 0.5"),
+            TARGET.into(),
+            vec![
+                "fit[0]",
+                "static_rolling_resistance/plant.ball.rolling_resistance",
+                "min = 0.5",
+            ],
         ),
         (String::new(), TARGET.into(), vec!["[[fit]]"]),
         (FIT.into(), String::new(), vec!["[[target]]"]),
@@ -204,4 +220,36 @@ fn a_small_fit_writes_a_plant_file_the_other_commands_accept() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+}
+
+#[test]
+fn the_papers_claims_are_judged_only_with_all_nine_figures() {
+    let d = scratch("one_figure");
+    let paper = common::repo().join("scenes/paper/fig05_mpc3.toml");
+    let cal = write(
+        &d,
+        "cal.toml",
+        &format!(
+            "{FIT}\n[[target]]\nscene = \"{}\"\nmetric = \"ise.x\"\nvalue = 373.7\n",
+            paper.display()
+        ),
+    );
+    let plant = write(&d, "plant.toml", "[plant.ball]\nviscous_rolling_s = 0.2\n");
+    let out_dir = d.join("out");
+    let o = ballplate(&[
+        "calibrate",
+        &cal,
+        "--at",
+        &plant,
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(report["paper_figures"], 1, "{report}");
+    assert_eq!(report["claims"], serde_json::json!([]), "{report}");
+    let md = std::fs::read_to_string(out_dir.join("report.md")).unwrap();
+    assert!(md.contains("not judged"), "{md}");
+    assert!(!md.contains("claims that hold"), "{md}");
 }

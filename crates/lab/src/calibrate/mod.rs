@@ -117,32 +117,52 @@ fn worker_pool(jobs: Option<usize>) -> Result<rayon::ThreadPool, String> {
 }
 
 /// The values a plant file (`overrides`) gives the fitted keys of `cal`: `KEY` or, for
-/// `KEY[i]`, component i of `KEY`'s array (a single number stands for both axes).
+/// `KEY[i]`, component i of `KEY`'s array (a single number stands for both axes). A ratio
+/// parameter is its key's value over the referred one's; a plant file that leaves the ratio's
+/// key out gives ratio 1 (the breakaway resistance's default: equal to the rolling one).
 pub fn values_in(
     cal: &Calibration,
     overrides: &[crate::overrides::Override],
 ) -> Result<Vec<f64>, String> {
-    cal.fit
-        .iter()
-        .map(|f| {
-            let (base, index) = match f.key.split_once('[') {
-                Some((b, i)) => (b, i.trim_end_matches(']').parse::<usize>().ok()),
-                None => (f.key.as_str(), None),
-            };
-            let value = overrides
-                .iter()
-                .rev()
-                .find(|o| o.key == f.key || o.key == base)
-                .map(|o| match (&o.value, index) {
-                    (toml::Value::Array(a), Some(i)) if o.key == base => a.get(i).cloned(),
-                    (v, _) => Some(v.clone()),
-                })
-                .ok_or_else(|| format!("the plant file gives no value for {}", f.key))?;
+    let value_of = |key: &str| -> Option<Result<f64, String>> {
+        let (base, index) = match key.split_once('[') {
+            Some((b, i)) => (b, i.trim_end_matches(']').parse::<usize>().ok()),
+            None => (key, None),
+        };
+        let value = overrides
+            .iter()
+            .rev()
+            .find(|o| o.key == key || o.key == base)
+            .map(|o| match (&o.value, index) {
+                (toml::Value::Array(a), Some(i)) if o.key == base => a.get(i).cloned(),
+                (v, _) => Some(v.clone()),
+            })?;
+        Some(
             value
                 .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
-                .ok_or_else(|| format!("{}: not a number in the plant file", f.key))
+                .ok_or_else(|| format!("{key}: not a number in the plant file")),
+        )
+    };
+    let absolute: Vec<f64> = cal
+        .fit
+        .iter()
+        .map(|f| match (value_of(&f.key), f.ratio_of) {
+            (Some(v), _) => v,
+            (None, Some(j)) => value_of(&cal.fit[j].key).unwrap_or_else(|| {
+                Err(format!(
+                    "the plant file gives no value for {}",
+                    cal.fit[j].key
+                ))
+            }),
+            (None, None) => Err(format!("the plant file gives no value for {}", f.key)),
         })
-        .collect()
+        .collect::<Result<_, _>>()?;
+    Ok(cal
+        .fit
+        .iter()
+        .zip(&absolute)
+        .map(|(f, v)| f.ratio_of.map_or(*v, |j| v / absolute[j]))
+        .collect())
 }
 
 /// The evaluation at `values` and the profile around it.
@@ -170,11 +190,12 @@ fn assess_values(
         })
         .collect::<Result<_, String>>()?;
     let f0 = best.objective;
+    let names = file::fit_names(&cal.fit);
     let sensitivity = cal
         .fit
         .iter()
         .enumerate()
-        .map(|(i, f)| {
+        .map(|(i, _)| {
             let (minus, plus) = (side[2 * i], side[2 * i + 1]);
             let rise = [minus, plus]
                 .iter()
@@ -187,7 +208,7 @@ fn assess_values(
                 _ => 2.0 * rise / h2,
             };
             Sensitivity {
-                key: f.key.clone(),
+                key: names[i].clone(),
                 minus,
                 plus,
                 rise,

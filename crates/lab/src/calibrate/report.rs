@@ -78,8 +78,12 @@ pub struct Report {
     pub settle_flags: Count,
     /// The same for held-out flags: predicted, not fitted.
     pub settle_flags_held_out: Count,
-    /// The paper's claims (§5) on the calibrated runs, when the scenes are its figures.
+    /// The paper's claims (§5) on the calibrated runs; judged only when all nine of its
+    /// figure scenes are observed (a claim compares controllers: "MPC3 the best" means
+    /// nothing on a subset), empty otherwise.
     pub claims: Vec<Verdict>,
+    /// How many of the paper's nine figure scenes the observations cover.
+    pub paper_figures: usize,
     /// The fitted plant as a scene fragment (TOML).
     pub plant_toml: String,
 }
@@ -191,13 +195,15 @@ impl Report {
                 .find(|r| r.scene == i)
                 .map_or(String::new(), |r| r.controller.clone())
         };
+        let names = super::file::fit_names(&cal.fit);
         let parameters: Vec<FittedParam> = cal
             .fit
             .iter()
+            .zip(&names)
             .zip(&fit.values)
             .zip(&fit.sensitivity)
-            .map(|((f, v), s)| FittedParam {
-                key: f.key.clone(),
+            .map(|(((f, key), v), s)| FittedParam {
+                key: key.clone(),
                 value: *v,
                 min: f.min,
                 max: f.max,
@@ -285,11 +291,10 @@ impl Report {
             searched: fit.searched,
             evaluations: fit.evaluations,
             objective: fit.objective,
-            fitted: cal
-                .fit
+            fitted: names
                 .iter()
-                .zip(&fit.values)
-                .map(|(f, v)| (f.key.clone(), *v))
+                .cloned()
+                .zip(fit.values.iter().copied())
                 .collect(),
             parameters,
             targets,
@@ -297,7 +302,12 @@ impl Report {
             spearman_ise: spearman(&observed_sum, &measured_sum),
             settle_flags,
             settle_flags_held_out,
-            claims: verdict::verdicts(&named),
+            claims: if paper_figures_observed(cal) == crate::paper::SCENES.len() {
+                verdict::verdicts(&named)
+            } else {
+                Vec::new()
+            },
+            paper_figures: paper_figures_observed(cal),
             plant_toml,
         })
     }
@@ -351,6 +361,14 @@ impl Report {
                 s,
                 "- the paper's claims that hold: **{holds} of {}**",
                 self.claims.len()
+            );
+        } else if self.paper_figures > 0 {
+            let _ = writeln!(
+                s,
+                "- the paper's claims: not judged, the observations cover {} of its {} figure \
+                 scenes (each claim compares the controllers of all of them)",
+                self.paper_figures,
+                crate::paper::SCENES.len()
             );
         }
         let _ = writeln!(s, "\n## Fitted plant\n");
@@ -448,6 +466,32 @@ impl Report {
         }
         s
     }
+}
+
+/// How many of the paper's figure scenes are among the scenes `cal` observes with metric
+/// targets: a scene counts when it reads, with the same base overrides, as the same scene as
+/// one of the paper's (whatever its file is called).
+fn paper_figures_observed(cal: &Calibration) -> usize {
+    let as_run = |s: &crate::scene::Scene| {
+        let mut s = s.clone();
+        s.name.clear();
+        s.to_toml().ok()
+    };
+    let observed: Vec<Option<String>> = cal
+        .targets
+        .iter()
+        .map(|t| as_run(&cal.scenes[t.scene].scene))
+        .collect();
+    crate::paper::SCENES
+        .iter()
+        .filter(|(stem, text)| {
+            let path = std::path::Path::new("scenes/paper").join(format!("{stem}.toml"));
+            overrides::parse_scene(text, &path, &cal.base)
+                .ok()
+                .and_then(|p| as_run(&p))
+                .is_some_and(|p| observed.iter().flatten().any(|o| *o == p))
+        })
+        .count()
 }
 
 /// Reads `text` back as a plant file and checks that it gives the fitted plant.
