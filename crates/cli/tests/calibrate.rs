@@ -101,6 +101,11 @@ fn bad_calibration_files_fail_in_one_line_before_running() {
                 "min = 0.5",
             ],
         ),
+        (
+            format!("[objective]\nseeds = 0\n{FIT}"),
+            TARGET.into(),
+            vec!["objective.seeds", "1..=64", "got 0"],
+        ),
         (String::new(), TARGET.into(), vec!["[[fit]]"]),
         (FIT.into(), String::new(), vec!["[[target]]"]),
         (

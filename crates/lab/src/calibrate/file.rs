@@ -4,6 +4,9 @@
 //! entry and what was expected.
 //!
 //! ```toml
+//! [objective]               # optional
+//! seeds = 4                 # panel-noise seeds each candidate runs on (default 1)
+//!
 //! [optimiser]               # optional
 //! particles = 24            # particle swarm size
 //! iterations = 30           # swarm iterations after the initial one
@@ -47,6 +50,9 @@ pub(crate) struct RawFile {
     /// What the calibration fits, copied to the report.
     #[serde(default)]
     description: String,
+    /// How each candidate plant is judged.
+    #[serde(default)]
+    objective: RawObjective,
     /// Settings of the particle swarm.
     #[serde(default)]
     optimiser: RawOptimiser,
@@ -59,6 +65,23 @@ pub(crate) struct RawFile {
     /// Recorded runs of the rig, compared sample by sample.
     #[serde(default)]
     trajectory: Vec<RawTrajectory>,
+}
+
+/// How each candidate plant is judged.
+#[derive(Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+struct RawObjective {
+    /// Panel-noise seeds each candidate runs every scene on: seed k is the scene's (or the
+    /// trajectory's) own seed + k, the same for every candidate. The objective is the mean
+    /// over them, and its spread over them is the objective's own noise. Default 1.
+    #[schemars(extend("x-unit" = "1", "minimum" = 1, "maximum" = 64))]
+    seeds: usize,
+}
+
+impl Default for RawObjective {
+    fn default() -> Self {
+        Self { seeds: 1 }
+    }
 }
 
 /// Settings of the particle swarm.
@@ -235,6 +258,8 @@ pub struct Calibration {
     pub description: String,
     pub particles: usize,
     pub iterations: u64,
+    /// Panel-noise seeds each candidate runs on ([`super::objective`]).
+    pub seeds: usize,
     pub fit: Vec<FitParam>,
     pub scenes: Vec<SceneSource>,
     pub targets: Vec<Target>,
@@ -276,6 +301,12 @@ impl Calibration {
                 raw.optimiser.particles
             )));
         }
+        if !(1..=64).contains(&raw.objective.seeds) {
+            return Err(err(format!(
+                "objective.seeds must be in 1..=64 (panel-noise seeds per candidate), got {}",
+                raw.objective.seeds
+            )));
+        }
         if raw.optimiser.iterations > 10_000 {
             return Err(err(format!(
                 "optimiser.iterations must be at most 10000, got {}",
@@ -288,6 +319,7 @@ impl Calibration {
             description: raw.description,
             particles: raw.optimiser.particles,
             iterations: raw.optimiser.iterations,
+            seeds: raw.objective.seeds,
             fit: Vec::new(),
             scenes: Vec::new(),
             targets: Vec::new(),

@@ -35,7 +35,10 @@ pub struct TargetRow {
     /// A number, `true`/`false`, or `null` when the run cannot give it.
     pub observed: serde_json::Value,
     pub measured: serde_json::Value,
+    /// The cost, averaged over the seeds.
     pub cost: f64,
+    /// For a flag: the share of seeds on which it matches the observation.
+    pub flag_share: Option<f64>,
     pub weight: f64,
     pub held_out: bool,
 }
@@ -67,6 +70,13 @@ pub struct Report {
     pub searched: bool,
     pub evaluations: usize,
     pub objective: f64,
+    /// Panel-noise seeds each evaluation ran on.
+    pub seeds: usize,
+    /// The objective's own noise at the fit: the standard deviation of the per-seed
+    /// objectives (0 with one seed).
+    pub objective_spread: f64,
+    /// The per-seed objectives at the fit.
+    pub objective_per_seed: Vec<f64>,
     pub fitted: BTreeMap<String, f64>,
     pub parameters: Vec<FittedParam>,
     pub targets: Vec<TargetRow>,
@@ -216,13 +226,15 @@ impl Report {
             .targets
             .iter()
             .zip(&fit.best.targets)
-            .map(|(t, (m, c))| TargetRow {
+            .zip(&fit.best.flag_shares)
+            .map(|((t, (m, c)), share)| TargetRow {
                 scene: name(t.scene),
                 controller: controller(t.scene),
                 metric: t.metric.name(),
                 observed: json_observed(t.observed),
                 measured: json_of(*m),
                 cost: *c,
+                flag_share: *share,
                 weight: t.weight,
                 held_out: t.weight == 0.0,
             })
@@ -291,6 +303,9 @@ impl Report {
             searched: fit.searched,
             evaluations: fit.evaluations,
             objective: fit.objective,
+            seeds: cal.seeds,
+            objective_spread: fit.best.spread(),
+            objective_per_seed: fit.best.per_seed.clone(),
             fitted: names
                 .iter()
                 .cloned()
@@ -312,6 +327,27 @@ impl Report {
         })
     }
 
+    /// The objective's noise over the seeds, when there are several.
+    fn write_noise(&self, s: &mut String) {
+        if self.seeds > 1 {
+            let per_seed: Vec<String> = self
+                .objective_per_seed
+                .iter()
+                .map(|j| format!("{j:.4}"))
+                .collect();
+            let _ = writeln!(
+                s,
+                "Each candidate ran on {} panel-noise seeds (the same for all); the objective is \
+                 their mean. Its own noise at the fit: standard deviation **{:.4}** over the \
+                 seeds ({}), standard error of the mean {:.4}.\n",
+                self.seeds,
+                self.objective_spread,
+                per_seed.join(", "),
+                self.objective_spread / (self.seeds as f64).sqrt()
+            );
+        }
+    }
+
     /// The report as Markdown.
     pub fn to_markdown(&self) -> String {
         let mut s = String::new();
@@ -326,6 +362,7 @@ impl Report {
                  mean cost per observation: a factor e off or a wrong flag costs 1).\n",
                 self.seed, self.evaluations, self.objective
             );
+            self.write_noise(&mut s);
         } else {
             let _ = writeln!(
                 s,
@@ -334,6 +371,7 @@ impl Report {
                  observation: a factor e off or a wrong flag costs 1).\n",
                 self.evaluations, self.objective
             );
+            self.write_noise(&mut s);
         }
         if let Some(rho) = self.spearman_ise {
             let _ = writeln!(
