@@ -1,8 +1,9 @@
 //! Synthetic recovery: trajectories recorded on a twin with known values of five plant
 //! parameters (viscous rolling resistance, servo lag per axis, gear backlash, lean), another
 //! panel-noise seed than the fit's runs, and bounds that do not centre on the truth.
-//! `calibrate` must recover each value within 10 % of its range — or say, by its
-//! sensitivity profile, that the data does not pin it.
+//! `calibrate` must recover each value within 10 % of its range — or give it a wide 90 %
+//! interval (at least 20 % of the range) and not call it pinned — and every interval must hold
+//! the truth.
 
 use ballplate_lab::calibrate::{self, Calibration};
 use ballplate_lab::overrides::{self, Override};
@@ -55,21 +56,33 @@ fn calibrate_recovers_known_plant_values_from_trajectories() {
     for (i, (key, truth, min, max)) in TRUTH.iter().enumerate() {
         let err = (fit.values[i] - truth).abs() / (max - min);
         let s = &fit.sensitivity[i];
+        let iv = &fit.intervals[i];
         eprintln!(
-            "measured: {key}: fitted {:.5}, truth {truth}, error {:.1} % of the range, rise {:.4}, pinned {}",
+            "measured: {key}: fitted {:.5}, truth {truth}, error {:.1} % of the range, 90 % interval [{:.5}, {:.5}] ({:.0} % wide, threshold {:.4}), pinned {}",
             fit.values[i],
             100.0 * err,
-            s.rise,
+            iv.lo,
+            iv.hi,
+            100.0 * iv.width,
+            iv.threshold,
             s.pinned
+        );
+        assert!(
+            iv.lo - 1e-12 <= *truth && *truth <= iv.hi + 1e-12,
+            "{key}: the 90 % interval [{}, {}] misses the truth {truth}",
+            iv.lo,
+            iv.hi
         );
         if err <= 0.1 {
             recovered += 1;
         } else {
             assert!(
-                !s.pinned,
-                "{key}: fitted {} (truth {truth}) off by {:.0} % of its range, yet reported as pinned",
+                !s.pinned && iv.width >= 0.2,
+                "{key}: fitted {} (truth {truth}) off by {:.0} % of its range, yet its interval is {:.0} % wide (pinned: {})",
                 fit.values[i],
-                100.0 * err
+                100.0 * err,
+                100.0 * iv.width,
+                s.pinned
             );
         }
     }

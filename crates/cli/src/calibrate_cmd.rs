@@ -81,15 +81,17 @@ pub fn run(
         );
         for p in &report.parameters {
             println!(
-                "  {:<36} {:>10.5}  in [{}, {}]  {}",
+                "  {:<36} {:>10.5}  in [{}, {}]  90 % interval [{:.5}, {:.5}]: {}",
                 p.key,
                 p.value,
                 p.min,
                 p.max,
+                p.interval.lo,
+                p.interval.hi,
                 if p.sensitivity.pinned {
                     "pinned by the data"
                 } else {
-                    "not pinned by the data"
+                    "not decided by the data"
                 }
             );
         }

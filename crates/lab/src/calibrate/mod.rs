@@ -6,6 +6,7 @@
 //! fitted plant as a scene fragment and the report.
 
 pub mod file;
+pub mod interval;
 pub mod metric;
 pub mod objective;
 mod optimise;
@@ -13,6 +14,7 @@ pub mod report;
 pub mod trajectory;
 
 pub use file::{Calibration, FitParam, Observed, Target, Trajectory};
+pub use interval::Interval;
 pub use objective::Evaluation;
 pub use optimise::Progress;
 
@@ -37,14 +39,9 @@ pub struct Sensitivity {
     /// Second difference of the objective per (fraction of range)², both sides present; a
     /// one-sided profile gives 2·rise/step² (a parabola through the best point).
     pub curvature: f64,
-    /// The rise exceeds [`Sensitivity::PINNED_RISE`] of the best objective (plus 1e-3): the
-    /// data tells this parameter's value within the step.
+    /// The parameter's 90 % interval is narrower than [`interval::PINNED_WIDTH`] of its
+    /// bounds: the data decides its value.
     pub pinned: bool,
-}
-
-impl Sensitivity {
-    /// Relative rise of the objective that counts as pinned.
-    pub const PINNED_RISE: f64 = 0.1;
 }
 
 /// The outcome of a calibration.
@@ -58,15 +55,23 @@ pub struct Fit {
     /// The evaluation at the fitted values.
     pub best: Evaluation,
     pub sensitivity: Vec<Sensitivity>,
+    /// The 90 % interval of each fitted parameter ([`interval`]).
+    pub intervals: Vec<Interval>,
     pub seed: u64,
     /// The values came from a search (false: given, [`assess`]).
     pub searched: bool,
 }
 
-/// Objective evaluations a calibration makes: the swarm's, the re-run of the best point and
-/// the profile's two per parameter.
+/// Objective evaluations a calibration makes: the swarm's, the re-run of the best point, the
+/// profile's two per parameter and the intervals' grid.
 pub fn planned_evaluations(cal: &Calibration) -> usize {
-    cal.particles * (cal.iterations as usize + 1) + 1 + 2 * cal.fit.len()
+    cal.particles * (cal.iterations as usize + 1) + assessment_evaluations(cal)
+}
+
+/// Objective evaluations of the assessment at given values: the point, its ±step profile and
+/// the intervals' grid.
+fn assessment_evaluations(cal: &Calibration) -> usize {
+    1 + 2 * cal.fit.len() + interval::planned_evaluations(cal)
 }
 
 /// Fits `cal` with the swarm seeded by `seed`, on `jobs` threads (default: one per core);
@@ -78,16 +83,26 @@ pub fn calibrate(
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<Fit, String> {
     let pool = worker_pool(jobs)?;
+    let planned = planned_evaluations(cal);
     let problem = Problem {
         cal,
         evaluations: AtomicUsize::new(0),
-        planned: planned_evaluations(cal),
+        planned,
         best: Mutex::new(f64::INFINITY),
         progress,
     };
     pool.install(|| {
-        let (values, _, searched) = optimise::search(problem, seed)?;
-        assess_values(cal, values, Some(searched), seed)
+        let (values, best, searched) = optimise::search(problem, seed)?;
+        let done = AtomicUsize::new(searched);
+        let tick = || {
+            let evaluations = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            progress(Progress {
+                evaluations,
+                planned,
+                best,
+            });
+        };
+        assess_values(cal, values, Some(searched), seed, &tick)
     })
 }
 
@@ -103,7 +118,7 @@ pub fn assess(cal: &Calibration, values: Vec<f64>, jobs: Option<usize>) -> Resul
         ));
     }
     let pool = worker_pool(jobs)?;
-    pool.install(|| assess_values(cal, values, None, 0))
+    pool.install(|| assess_values(cal, values, None, 0, &|| {}))
 }
 
 /// The evaluations' pool: `jobs` threads, default one per core.
@@ -171,8 +186,10 @@ fn assess_values(
     values: Vec<f64>,
     searched: Option<usize>,
     seed: u64,
+    tick: &(dyn Fn() + Sync),
 ) -> Result<Fit, String> {
     let best = objective::evaluate(cal, &values)?;
+    tick();
     let profile: Vec<(usize, f64)> = (0..cal.fit.len())
         .flat_map(|i| [(i, -PROFILE_STEP), (i, PROFILE_STEP)])
         .collect();
@@ -186,11 +203,14 @@ fn assess_values(
             }
             let mut x = values.clone();
             x[i] = v.clamp(f.min, f.max);
-            objective::evaluate(cal, &x).map(|e| Some(e.objective))
+            let j = objective::evaluate(cal, &x).map(|e| Some(e.objective));
+            tick();
+            j
         })
         .collect::<Result<_, String>>()?;
     let f0 = best.objective;
     let names = file::fit_names(&cal.fit);
+    let intervals = interval::intervals(cal, &values, &names, tick)?;
     let sensitivity = cal
         .fit
         .iter()
@@ -213,16 +233,20 @@ fn assess_values(
                 plus,
                 rise,
                 curvature,
-                pinned: rise > Sensitivity::PINNED_RISE * f0 + 1e-3,
+                pinned: intervals[i].pinned,
             }
         })
         .collect();
     Ok(Fit {
         objective: best.objective,
         values,
-        evaluations: searched.unwrap_or(0) + 1 + side.iter().filter(|s| s.is_some()).count(),
+        evaluations: searched.unwrap_or(0)
+            + 1
+            + side.iter().filter(|s| s.is_some()).count()
+            + interval::planned_evaluations(cal),
         best,
         sensitivity,
+        intervals,
         seed,
         searched: searched.is_some(),
     })

@@ -18,6 +18,7 @@
 
 use super::file::{Calibration, Observed};
 use super::metric::Measured;
+use super::trajectory::Recorded;
 use crate::metrics::Metrics;
 use crate::runner;
 use crate::trace::TraceRow;
@@ -74,8 +75,35 @@ impl Evaluation {
     }
 }
 
-/// Runs every scene the observations need on the plant `x`, on every seed, and scores them.
-pub fn evaluate(cal: &Calibration, x: &[f64]) -> Result<Evaluation, String> {
+/// The runs of one candidate plant: every scene the observations need, on every seed.
+pub struct Sims {
+    /// The (scene, trajectory seed) pairs run, in order.
+    needed: Vec<(usize, Option<u64>)>,
+    /// Half the plate per needed run [m]: the error of a period the twin did not reach.
+    half: Vec<[f64; 2]>,
+    /// Per seed, per needed run: metrics and trace.
+    runs: Vec<Vec<(Metrics, Vec<TraceRow>)>>,
+    /// The first seed's runs, named.
+    first: Vec<SceneRun>,
+}
+
+impl Sims {
+    /// How many seeds were run.
+    pub fn seeds(&self) -> usize {
+        self.runs.len()
+    }
+
+    fn index(&self, scene: usize, seed: Option<u64>) -> usize {
+        self.needed
+            .iter()
+            .position(|&k| k == (scene, seed))
+            .unwrap_or(0)
+    }
+}
+
+/// Runs every scene the observations of `cal` need on the plant `x`, on `seeds` panel-noise
+/// seeds (seed k: the scene's or trajectory's own + k).
+pub fn simulate(cal: &Calibration, x: &[f64], seeds: usize) -> Result<Sims, String> {
     let mut needed: Vec<(usize, Option<u64>)> = Vec::new();
     for t in &cal.targets {
         if !needed.contains(&(t.scene, None)) {
@@ -87,36 +115,26 @@ pub fn evaluate(cal: &Calibration, x: &[f64]) -> Result<Evaluation, String> {
             needed.push((t.scene, t.seed));
         }
     }
-    let find = |scene: usize, seed: Option<u64>| {
-        needed.iter().position(|&k| k == (scene, seed)).unwrap_or(0)
-    };
     let scenes: Vec<crate::scene::Scene> = needed
         .iter()
         .map(|&(i, _)| cal.scene_with(i, x).map_err(|e| e.0))
         .collect::<Result<_, _>>()?;
-
-    let weights: f64 = cal
-        .targets
-        .iter()
-        .map(|t| t.weight)
-        .chain(cal.trajectories.iter().map(|t| t.weight))
-        .sum();
-    let k_seeds = cal.seeds as f64;
-    let mut e = Evaluation {
-        objective: 0.0,
-        per_seed: Vec::with_capacity(cal.seeds),
-        targets: Vec::with_capacity(cal.targets.len()),
-        flag_shares: vec![None; cal.targets.len()],
-        trajectories: Vec::with_capacity(cal.trajectories.len()),
-        runs: Vec::with_capacity(needed.len()),
+    let mut sims = Sims {
+        half: scenes
+            .iter()
+            .map(|s| [0.5 * s.plant.plate.width_m, 0.5 * s.plant.plate.height_m])
+            .collect(),
+        needed,
+        runs: Vec::with_capacity(seeds),
+        first: Vec::new(),
     };
-    for k in 0..cal.seeds {
-        let mut runs: Vec<(Metrics, Vec<TraceRow>)> = Vec::with_capacity(needed.len());
-        for (scene, &(i, seed)) in scenes.iter().zip(&needed) {
+    for k in 0..seeds {
+        let mut runs = Vec::with_capacity(scenes.len());
+        for (scene, &(i, seed)) in scenes.iter().zip(&sims.needed) {
             let seed_k = seed.unwrap_or(scene.seed).wrapping_add(k as u64);
             let r = runner::run(scene, Some(seed_k)).map_err(|e| format!("{}: {e}", scene.name))?;
             if k == 0 {
-                e.runs.push(SceneRun {
+                sims.first.push(SceneRun {
                     scene: i,
                     seed,
                     controller: r.controller.clone(),
@@ -126,12 +144,119 @@ pub fn evaluate(cal: &Calibration, x: &[f64]) -> Result<Evaluation, String> {
             }
             runs.push((r.metrics, r.trace));
         }
-        let mut total = 0.0;
-        for (n, t) in cal.targets.iter().enumerate() {
-            let metrics = &runs[find(t.scene, None)].0;
-            let measured = t.metric.measure(metrics);
-            let cost = t.metric.cost(measured, t.observed, metrics.completed);
-            total += t.weight * cost;
+        sims.runs.push(runs);
+    }
+    Ok(sims)
+}
+
+/// What a candidate's runs are compared with: the file's observations (the rig), or one seed
+/// of another candidate's runs standing in for a rig (a pseudo-rig, for the intervals).
+#[derive(Clone, Copy)]
+pub enum Rig<'a> {
+    /// The calibration file's targets and recorded trajectories.
+    File,
+    /// Seed `.1` of these runs, measured as the rig would be.
+    Pseudo(&'a Sims, usize),
+}
+
+/// One seed's scores: per target the measured value and cost, per trajectory the NMSE and
+/// cost, and the seed's objective Jₖ.
+struct SeedScore {
+    targets: Vec<(Measured, f64)>,
+    trajectories: Vec<([f64; 2], f64)>,
+    objective: f64,
+}
+
+/// Scores seed `k` of `sims` against `rig`.
+fn score(cal: &Calibration, sims: &Sims, k: usize, rig: Rig<'_>) -> SeedScore {
+    let runs = &sims.runs[k];
+    let mut total = 0.0;
+    let mut weights = 0.0;
+    let mut targets = Vec::with_capacity(cal.targets.len());
+    for t in &cal.targets {
+        let metrics = &runs[sims.index(t.scene, None)].0;
+        let measured = t.metric.measure(metrics);
+        let cost = match rig {
+            Rig::File => t.metric.cost(measured, t.observed, metrics.completed),
+            Rig::Pseudo(p, q) => {
+                let seen = t.metric.measure(&p.runs[q][p.index(t.scene, None)].0);
+                match (seen, measured) {
+                    (Measured::Flag(b), _) => {
+                        t.metric
+                            .cost(measured, Observed::Flag(b), metrics.completed)
+                    }
+                    (Measured::Number(Some(o)), _) => {
+                        t.metric
+                            .cost(measured, Observed::Number(o), metrics.completed)
+                    }
+                    // The pseudo-rig cannot give it (a settling time of a run that never
+                    // settles): right when the candidate cannot either.
+                    (Measured::Number(None), Measured::Number(None)) => 0.0,
+                    (Measured::Number(None), _) => 1.0,
+                }
+            }
+        };
+        total += t.weight * cost;
+        weights += t.weight;
+        targets.push((measured, cost));
+    }
+    let mut trajectories = Vec::with_capacity(cal.trajectories.len());
+    for t in &cal.trajectories {
+        let j = sims.index(t.scene, t.seed);
+        let trace = &runs[j].1;
+        let err = match rig {
+            Rig::File => t.recorded.nmse(trace, sims.half[j]),
+            Rig::Pseudo(p, q) => {
+                let seen = &p.runs[q][p.index(t.scene, t.seed)].1;
+                Recorded::of_trace(seen, t.recorded.t.len()).nmse(trace, sims.half[j])
+            }
+        };
+        let cost = 0.5 * (err[0] + err[1]);
+        total += t.weight * cost;
+        weights += t.weight;
+        trajectories.push((err, cost));
+    }
+    SeedScore {
+        targets,
+        trajectories,
+        objective: total / weights,
+    }
+}
+
+/// The objective of `sims` against `rig` over the seeds `ks`: the mean of the per-seed
+/// objectives.
+pub fn objective_over(
+    cal: &Calibration,
+    sims: &Sims,
+    ks: impl Iterator<Item = usize>,
+    rig: Rig<'_>,
+) -> f64 {
+    let (sum, n) = ks.fold((0.0, 0usize), |(s, n), k| {
+        (s + score(cal, sims, k, rig).objective, n + 1)
+    });
+    sum / n.max(1) as f64
+}
+
+/// Runs every scene the observations need on the plant `x`, on every seed, and scores them.
+pub fn evaluate(cal: &Calibration, x: &[f64]) -> Result<Evaluation, String> {
+    let sims = simulate(cal, x, cal.seeds)?;
+    Ok(evaluation_of(cal, sims))
+}
+
+/// The evaluation of a candidate's runs against the file's observations.
+pub fn evaluation_of(cal: &Calibration, sims: Sims) -> Evaluation {
+    let k_seeds = sims.seeds() as f64;
+    let mut e = Evaluation {
+        objective: 0.0,
+        per_seed: Vec::with_capacity(sims.seeds()),
+        targets: Vec::with_capacity(cal.targets.len()),
+        flag_shares: vec![None; cal.targets.len()],
+        trajectories: Vec::with_capacity(cal.trajectories.len()),
+        runs: Vec::new(),
+    };
+    for k in 0..sims.seeds() {
+        let s = score(cal, &sims, k, Rig::File);
+        for (n, (t, (measured, cost))) in cal.targets.iter().zip(s.targets).enumerate() {
             if k == 0 {
                 e.targets.push((measured, 0.0));
             }
@@ -140,24 +265,17 @@ pub fn evaluate(cal: &Calibration, x: &[f64]) -> Result<Evaluation, String> {
                 *e.flag_shares[n].get_or_insert(0.0) += f64::from(u8::from(right)) / k_seeds;
             }
         }
-        for (n, t) in cal.trajectories.iter().enumerate() {
-            let j = find(t.scene, t.seed);
-            let half = [
-                0.5 * scenes[j].plant.plate.width_m,
-                0.5 * scenes[j].plant.plate.height_m,
-            ];
-            let err = t.recorded.nmse(&runs[j].1, half);
-            let cost = 0.5 * (err[0] + err[1]);
-            total += t.weight * cost;
+        for (n, (err, cost)) in s.trajectories.into_iter().enumerate() {
             if k == 0 {
                 e.trajectories.push((err, 0.0));
             }
             e.trajectories[n].1 += cost / k_seeds;
         }
-        e.per_seed.push(total / weights);
+        e.per_seed.push(s.objective);
     }
     e.objective = e.per_seed.iter().sum::<f64>() / k_seeds;
-    Ok(e)
+    e.runs = sims.first;
+    e
 }
 
 /// True when a measured flag or number agrees with the observation in kind and, for flags,

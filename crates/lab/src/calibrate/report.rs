@@ -24,6 +24,8 @@ pub struct FittedParam {
     /// Where the value sits in its bounds (0 = min, 1 = max).
     pub position: f64,
     pub sensitivity: Sensitivity,
+    /// The 90 % interval.
+    pub interval: super::Interval,
 }
 
 /// One observation, measured.
@@ -77,6 +79,8 @@ pub struct Report {
     pub objective_spread: f64,
     /// The per-seed objectives at the fit.
     pub objective_per_seed: Vec<f64>,
+    /// Panel-noise seeds the intervals ran on.
+    pub interval_seeds: usize,
     pub fitted: BTreeMap<String, f64>,
     pub parameters: Vec<FittedParam>,
     pub targets: Vec<TargetRow>,
@@ -212,7 +216,8 @@ impl Report {
             .zip(&names)
             .zip(&fit.values)
             .zip(&fit.sensitivity)
-            .map(|(((f, key), v), s)| FittedParam {
+            .zip(&fit.intervals)
+            .map(|((((f, key), v), s), interval)| FittedParam {
                 key: key.clone(),
                 value: *v,
                 min: f.min,
@@ -220,6 +225,7 @@ impl Report {
                 source: f.source.clone(),
                 position: (v - f.min) / f.range(),
                 sensitivity: s.clone(),
+                interval: interval.clone(),
             })
             .collect();
         let targets: Vec<TargetRow> = cal
@@ -306,6 +312,7 @@ impl Report {
             seeds: cal.seeds,
             objective_spread: fit.best.spread(),
             objective_per_seed: fit.best.per_seed.clone(),
+            interval_seeds: super::interval::seeds(cal),
             fitted: names
                 .iter()
                 .cloned()
@@ -412,28 +419,39 @@ impl Report {
         let _ = writeln!(s, "\n## Fitted plant\n");
         let _ = writeln!(
             s,
-            "The sensitivity steps each parameter ±{:.0} % of its range from the fit: *rise* is \
-             the smaller increase of the objective, *pinned* means it rises by more than {:.0} % \
-             (+0.001), so the data tells the value within that step.\n",
+            "*90 % interval*: the values whose objective, profiled over {} values across the \
+             bounds (the others at the fit, {} noise seeds each), rises above its minimum by no \
+             more than the rise that the rig's noise alone gives at the truth (estimated with \
+             the fit's own runs as pseudo-rigs: the *threshold*; method in \
+             `crates/lab/src/calibrate/interval.rs`). *Pinned* means that interval is narrower \
+             than {:.0} % of the bounds: only then does the data decide the value. The \
+             sensitivity steps each parameter ±{:.0} % of its range from the fit: *rise* is the \
+             smaller increase of the objective.\n",
+            super::interval::GRID,
+            self.interval_seeds,
+            super::interval::PINNED_WIDTH * 100.0,
             super::PROFILE_STEP * 100.0,
-            Sensitivity::PINNED_RISE * 100.0
         );
         let _ = writeln!(
             s,
-            "| key | value | bounds | at | rise | curvature | pinned | bounds from |\n|---|---|---|---|---|---|---|---|"
+            "| key | value | bounds | at | 90 % interval | width | threshold | pinned | rise | curvature | bounds from |\n|---|---|---|---|---|---|---|---|---|---|---|"
         );
         for p in &self.parameters {
             let _ = writeln!(
                 s,
-                "| `{}` | {:.5} | {} … {} | {:.0} % | {:.4} | {:.3} | {} | {} |",
+                "| `{}` | {:.5} | {} … {} | {:.0} % | {:.5} … {:.5} | {:.0} % | {:.4} | {} | {:.4} | {:.3} | {} |",
                 p.key,
                 p.value,
                 p.min,
                 p.max,
                 p.position * 100.0,
+                p.interval.lo,
+                p.interval.hi,
+                p.interval.width * 100.0,
+                p.interval.threshold,
+                if p.sensitivity.pinned { "yes" } else { "no" },
                 p.sensitivity.rise,
                 p.sensitivity.curvature,
-                if p.sensitivity.pinned { "yes" } else { "no" },
                 p.source.replace('|', "/")
             );
         }
@@ -555,6 +573,15 @@ impl Report {
             self.parameters
                 .iter()
                 .map(|p| (p.key.clone(), serde_json::json!(p.sensitivity.curvature)))
+                .collect::<serde_json::Map<_, _>>()
+        );
+        obj["intervals"] = serde_json::json!(
+            self.parameters
+                .iter()
+                .map(|p| (
+                    p.key.clone(),
+                    serde_json::json!([p.interval.lo, p.interval.hi])
+                ))
                 .collect::<serde_json::Map<_, _>>()
         );
         Ok(obj)

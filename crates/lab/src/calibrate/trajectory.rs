@@ -125,6 +125,17 @@ impl Recorded {
         Ok(())
     }
 
+    /// The first `len` periods of a twin's run, as the rig would have logged them (the
+    /// filtered positions; NaN where the panel saw nothing).
+    pub fn of_trace(trace: &[TraceRow], len: usize) -> Recorded {
+        let rows = &trace[..len.min(trace.len())];
+        Recorded {
+            t: rows.iter().map(|r| r.t).collect(),
+            setpoint: rows.iter().map(|r| r.setpoint).collect(),
+            filtered: rows.iter().map(|r| r.filtered_pos).collect(),
+        }
+    }
+
     /// Normalised mean squared error of the twin's filtered positions against the recording,
     /// per axis (see the module text); `half_plate` [m] is the error of a period the twin did
     /// not reach.

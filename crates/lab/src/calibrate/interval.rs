@@ -1,0 +1,204 @@
+//! 90 % intervals of the fitted parameters: a profile of the noise-aware objective across
+//! each parameter's bounds, judged against what the rig's own noise does at the truth.
+//!
+//! For parameter i, J(v) is measured at [`GRID`] values across its bounds and at the fit (the
+//! other parameters at the fit), each on the same K seeds ([`seeds`]). Where the rise
+//! J(v) − minᵥ J stays within what noise alone gives, v is as plausible as the fit.
+//!
+//! What noise alone gives comes from pseudo-rigs: the fit's own run on seed p stands in for a
+//! rig whose truth is the fit, and is scored against the other seeds' runs of each v. Its
+//! rise at its own truth, r_p = J_p(fit) − minᵥ J_p(v), is what a rig of this noise shows at
+//! its true value. The threshold is the 90 % quantile of r_p over the seeds — with fewer than
+//! ten seeds the largest of them, which errs wide. This is a likelihood-ratio style confidence
+//! set whose statistic's null distribution is estimated by a parametric bootstrap at the fit.
+//! Holding the others at the fit (a slice, not a re-fit) makes it narrower where parameters
+//! trade off against each other; the coverage study under `bench/` measures how often the
+//! intervals hold the truth.
+//!
+//! The interval spans the accepted grid values and reaches, by linear interpolation of the
+//! rise, to where the rise crosses the threshold towards the next rejected value.
+
+use super::file::Calibration;
+use super::objective::{self, Rig, Sims};
+use rayon::prelude::*;
+use serde::Serialize;
+
+/// Confidence level of the intervals.
+pub const LEVEL: f64 = 0.9;
+
+/// Values of each parameter at which the objective is profiled (evenly over its bounds).
+pub const GRID: usize = 9;
+
+/// Fewest panel-noise seeds the intervals use: pseudo-rigs need other seeds to be scored on.
+pub const MIN_SEEDS: usize = 4;
+
+/// An interval narrower than this share of a parameter's bounds counts as pinned.
+pub const PINNED_WIDTH: f64 = 0.2;
+
+/// The seeds the intervals run on: the objective's, at least [`MIN_SEEDS`].
+pub fn seeds(cal: &Calibration) -> usize {
+    cal.seeds.max(MIN_SEEDS)
+}
+
+/// Candidate plants the intervals evaluate (each on [`seeds`] seeds): the grid of every
+/// parameter and the fit.
+pub fn planned_evaluations(cal: &Calibration) -> usize {
+    GRID * cal.fit.len() + 1
+}
+
+/// One parameter's interval.
+#[derive(Clone, Debug, Serialize)]
+pub struct Interval {
+    /// The parameter's name in the report.
+    pub key: String,
+    /// Bounds of the 90 % interval, in the parameter's unit.
+    pub lo: f64,
+    pub hi: f64,
+    /// Its width as a share of the parameter's bounds.
+    pub width: f64,
+    /// The rise of the objective that noise alone gives at the truth (the threshold).
+    pub threshold: f64,
+    /// Narrower than [`PINNED_WIDTH`] of the bounds.
+    pub pinned: bool,
+    /// The profile: (value, rise of the objective over its minimum on the grid).
+    pub profile: Vec<(f64, f64)>,
+}
+
+/// The intervals of every fitted parameter around the fitted `values`.
+pub fn intervals(
+    cal: &Calibration,
+    values: &[f64],
+    names: &[String],
+    tick: &(dyn Fn() + Sync),
+) -> Result<Vec<Interval>, String> {
+    let k = seeds(cal);
+    let at_fit = objective::simulate(cal, values, k)?;
+    tick();
+    let points: Vec<(usize, f64)> = cal
+        .fit
+        .iter()
+        .enumerate()
+        .flat_map(|(i, f)| {
+            (0..GRID).map(move |g| (i, f.min + f.range() * g as f64 / (GRID - 1) as f64))
+        })
+        .collect();
+    let grid: Vec<Sims> = points
+        .par_iter()
+        .map(|&(i, v)| {
+            let mut x = values.to_vec();
+            x[i] = v;
+            let s = objective::simulate(cal, &x, k);
+            tick();
+            s
+        })
+        .collect::<Result<_, _>>()?;
+    Ok(cal
+        .fit
+        .iter()
+        .enumerate()
+        .map(|(i, f)| {
+            // The profile's points in order of value, the fit among them.
+            let mut profile: Vec<(f64, &Sims)> = points
+                .iter()
+                .zip(&grid)
+                .filter(|((j, _), _)| *j == i)
+                .map(|((_, v), s)| (*v, s))
+                .collect();
+            profile.push((values[i], &at_fit));
+            profile.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let rig: Vec<f64> = profile
+                .iter()
+                .map(|(_, s)| objective::objective_over(cal, s, 0..k, Rig::File))
+                .collect();
+            let rise_at_truth: Vec<f64> = (0..k)
+                .map(|p| {
+                    let pseudo = Rig::Pseudo(&at_fit, p);
+                    let j: Vec<f64> = profile
+                        .iter()
+                        .map(|(_, s)| {
+                            objective::objective_over(cal, s, (0..k).filter(|&q| q != p), pseudo)
+                        })
+                        .collect();
+                    let at_truth =
+                        objective::objective_over(cal, &at_fit, (0..k).filter(|&q| q != p), pseudo);
+                    at_truth - j.iter().copied().fold(f64::INFINITY, f64::min)
+                })
+                .collect();
+            let threshold = quantile(&rise_at_truth, LEVEL);
+            let min = rig.iter().copied().fold(f64::INFINITY, f64::min);
+            let rise: Vec<f64> = rig.iter().map(|j| j - min).collect();
+            let values: Vec<f64> = profile.iter().map(|(v, _)| *v).collect();
+            let (lo, hi) = accepted_span(&values, &rise, threshold);
+            let width = (hi - lo) / f.range();
+            Interval {
+                key: names[i].clone(),
+                lo,
+                hi,
+                width,
+                threshold,
+                pinned: width < PINNED_WIDTH,
+                profile: values.into_iter().zip(rise).collect(),
+            }
+        })
+        .collect())
+}
+
+/// The `level` quantile of `v` by the nearest-rank rule (the largest value when there are too
+/// few to tell the quantile from it).
+fn quantile(v: &[f64], level: f64) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let rank = ((level * s.len() as f64).ceil() as usize).clamp(1, s.len());
+    s[rank - 1]
+}
+
+/// From the lowest to the highest value whose rise is within `threshold`, each end reaching on
+/// towards its rejected neighbour to where the rise, linear between them, crosses it.
+fn accepted_span(values: &[f64], rise: &[f64], threshold: f64) -> (f64, f64) {
+    let inside: Vec<usize> = (0..values.len())
+        .filter(|&g| rise[g] <= threshold)
+        .collect();
+    let (Some(&first), Some(&last)) = (inside.first(), inside.last()) else {
+        return (values[0], values[values.len() - 1]);
+    };
+    let cross = |a: usize, b: usize| {
+        let t = ((threshold - rise[a]) / (rise[b] - rise[a])).clamp(0.0, 1.0);
+        values[a] + t * (values[b] - values[a])
+    };
+    let lo = if first == 0 {
+        values[0]
+    } else {
+        cross(first, first - 1)
+    };
+    let hi = if last + 1 == values.len() {
+        values[last]
+    } else {
+        cross(last, last + 1)
+    };
+    (lo, hi)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_span_reaches_to_the_threshold_crossings() {
+        let v = [0.0, 1.0, 2.0, 3.0, 4.0];
+        let rise = [4.0, 1.0, 0.0, 0.5, 2.5];
+        // Inside: 1, 2, 3. Lower crossing between 0 (4.0) and 1 (1.0) at rise 2: 2/3 of the
+        // way from 1 back to 0; upper between 3 (0.5) and 4 (2.5) at rise 2: 3/4 of the way.
+        let (lo, hi) = accepted_span(&v, &rise, 2.0);
+        assert!((lo - (1.0 - 1.0 / 3.0)).abs() < 1e-12, "{lo}");
+        assert!((hi - 3.75).abs() < 1e-12, "{hi}");
+        // Everything inside: the bounds.
+        assert_eq!(accepted_span(&v, &rise, 10.0), (0.0, 4.0));
+    }
+
+    #[test]
+    fn few_seeds_take_the_largest_rise() {
+        assert_eq!(quantile(&[0.3, 0.1, 0.2, 0.05], 0.9), 0.3);
+        let many: Vec<f64> = (1..=20).map(f64::from).collect();
+        assert_eq!(quantile(&many, 0.9), 18.0);
+    }
+}
