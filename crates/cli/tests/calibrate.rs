@@ -183,9 +183,23 @@ fn a_small_fit_writes_a_plant_file_the_other_commands_accept() {
         );
     }
     // 2 particles × (1 + 1) iterations + the best point again + a profile of up to 2 × 2
-    // (a parameter at a bound is profiled on one side).
+    // (a parameter at a bound is profiled on one side) + the intervals' 9 values per
+    // parameter and the fit.
     let evaluations = a["evaluations"].as_u64().unwrap();
-    assert!((7..=9).contains(&evaluations), "{evaluations} evaluations");
+    assert!(
+        (26..=28).contains(&evaluations),
+        "{evaluations} evaluations"
+    );
+    // Every fitted key has a 90 % interval within its bounds (around the profile's minimum,
+    // which a swarm of two need not have found).
+    for (key, (lo, hi)) in [
+        ("plant.ball.viscous_rolling_s", (0.0, 1.0)),
+        ("plant.plate.level_error_rad[1]", (-0.002, 0.002)),
+    ] {
+        let iv = &a["intervals"][key];
+        let (l, h) = (iv[0].as_f64().unwrap(), iv[1].as_f64().unwrap());
+        assert!(lo <= l && l < h && h <= hi, "{key}: {iv}");
+    }
     let fitted = a["fitted"]["plant.ball.viscous_rolling_s"]
         .as_f64()
         .unwrap();

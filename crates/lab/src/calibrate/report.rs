@@ -455,6 +455,17 @@ impl Report {
                 p.source.replace('|', "/")
             );
         }
+        for p in &self.parameters {
+            if p.value < p.interval.lo || p.value > p.interval.hi {
+                let _ = writeln!(
+                    s,
+                    "\n`{}`: the fitted value lies outside its interval — along this parameter \
+                     the noise-aware objective is lower elsewhere than at the fit, so the search \
+                     did not reach its minimum (more particles, iterations or seeds).",
+                    p.key
+                );
+            }
+        }
         let _ = writeln!(s, "\n```toml\n{}```\n", self.plant_toml);
         for held_out in [false, true] {
             let rows: Vec<&TargetRow> = self
