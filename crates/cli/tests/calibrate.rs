@@ -208,6 +208,17 @@ fn a_small_fit_writes_a_plant_file_the_other_commands_accept() {
         .as_f64()
         .unwrap();
     assert!(a["targets"][1]["held_out"].as_bool().unwrap());
+    // The held-out flag is predicted by the plausible plants: a share, and whether the
+    // observation is inside it; the count of such observations is in the report.
+    let predicted = &a["targets"][1]["predicted"];
+    let share = predicted["share_true"].as_f64().unwrap();
+    assert!((0.0..=1.0).contains(&share), "{predicted}");
+    assert_eq!(
+        predicted["holds_observed"].as_bool().unwrap(),
+        share >= 0.1 - 1e-12,
+        "{predicted}"
+    );
+    assert_eq!(a["held_out_inside_prediction"]["of"], 1);
     assert!(a["sensitivity"]["plant.ball.viscous_rolling_s"].is_number());
 
     let plant = d.join("a").join("plant.toml");

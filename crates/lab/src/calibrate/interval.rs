@@ -17,8 +17,14 @@
 //!
 //! The interval spans the accepted grid values and reaches, by linear interpolation of the
 //! rise, to where the rise crosses the threshold towards the next rejected value.
+//!
+//! The accepted values of every parameter (with the fit), each on its K seeds, are the
+//! *plausible runs*; what they measure for each target is the prediction ([`Prediction`]): the
+//! range of a number, the share of runs on which a flag holds. For a held-out target that is
+//! what the calibration predicts, with its spread.
 
-use super::file::Calibration;
+use super::file::{Calibration, Observed};
+use super::metric::Measured;
 use super::objective::{self, Rig, Sims};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -64,13 +70,79 @@ pub struct Interval {
     pub profile: Vec<(f64, f64)>,
 }
 
-/// The intervals of every fitted parameter around the fitted `values`.
+/// What the plausible runs predict for one target.
+#[derive(Clone, Debug, Serialize)]
+pub struct Prediction {
+    /// A number: its smallest and largest value over the plausible runs that give it.
+    pub range: Option<[f64; 2]>,
+    /// A number: the share of plausible runs that cannot give it (a settling time of a run
+    /// that never settles).
+    pub undefined: f64,
+    /// A flag: the share of plausible runs on which it holds.
+    pub share_true: Option<f64>,
+    /// The observation is among what the plausible runs predict: a number within the range
+    /// (or, never given, when at least 1 − [`LEVEL`] of the runs cannot give it either); a
+    /// flag whose observed value at least 1 − [`LEVEL`] of the runs show.
+    pub holds_observed: bool,
+    /// Plausible runs behind the prediction (plants × seeds).
+    pub runs: usize,
+}
+
+impl Prediction {
+    fn of(measured: &[Measured], observed: Observed) -> Prediction {
+        let n = measured.len().max(1) as f64;
+        let tail = 1.0 - LEVEL;
+        let numbers: Vec<f64> = measured
+            .iter()
+            .filter_map(|m| match m {
+                Measured::Number(v) => *v,
+                Measured::Flag(_) => None,
+            })
+            .collect();
+        let flags: Vec<bool> = measured
+            .iter()
+            .filter_map(|m| match m {
+                Measured::Flag(b) => Some(*b),
+                Measured::Number(_) => None,
+            })
+            .collect();
+        let undefined = measured
+            .iter()
+            .filter(|m| matches!(m, Measured::Number(None)))
+            .count() as f64
+            / n;
+        let range = (!numbers.is_empty()).then(|| {
+            [
+                numbers.iter().copied().fold(f64::INFINITY, f64::min),
+                numbers.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            ]
+        });
+        let share_true = (!flags.is_empty())
+            .then(|| flags.iter().filter(|b| **b).count() as f64 / flags.len() as f64);
+        let holds_observed = match (observed, range, share_true) {
+            (Observed::Flag(b), _, Some(s)) => (if b { s } else { 1.0 - s }) >= tail - 1e-12,
+            (Observed::Number(o), Some([lo, hi]), _) => lo <= o && o <= hi,
+            (Observed::Number(_), None, _) => false,
+            _ => false,
+        };
+        Prediction {
+            range,
+            undefined,
+            share_true,
+            holds_observed,
+            runs: measured.len(),
+        }
+    }
+}
+
+/// The intervals of every fitted parameter around the fitted `values`, and what the plausible
+/// runs predict for every target.
 pub fn intervals(
     cal: &Calibration,
     values: &[f64],
     names: &[String],
     tick: &(dyn Fn() + Sync),
-) -> Result<Vec<Interval>, String> {
+) -> Result<(Vec<Interval>, Vec<Prediction>), String> {
     let k = seeds(cal);
     let at_fit = objective::simulate(cal, values, k)?;
     tick();
@@ -92,7 +164,8 @@ pub fn intervals(
             s
         })
         .collect::<Result<_, _>>()?;
-    Ok(cal
+    let mut plausible: Vec<&Sims> = vec![&at_fit];
+    let intervals = cal
         .fit
         .iter()
         .enumerate()
@@ -130,6 +203,13 @@ pub fn intervals(
             let values: Vec<f64> = profile.iter().map(|(v, _)| *v).collect();
             let (lo, hi) = accepted_span(&values, &rise, threshold);
             let width = (hi - lo) / f.range();
+            plausible.extend(
+                profile
+                    .iter()
+                    .zip(&rise)
+                    .filter(|((_, s), r)| **r <= threshold && !std::ptr::eq(*s, &at_fit))
+                    .map(|((_, s), _)| *s),
+            );
             Interval {
                 key: names[i].clone(),
                 lo,
@@ -140,7 +220,18 @@ pub fn intervals(
                 profile: values.into_iter().zip(rise).collect(),
             }
         })
-        .collect())
+        .collect();
+    let predictions = cal
+        .targets
+        .iter()
+        .enumerate()
+        .map(|(t, target)| {
+            let measured: Vec<Measured> =
+                plausible.iter().flat_map(|s| s.measured(cal, t)).collect();
+            Prediction::of(&measured, target.observed)
+        })
+        .collect();
+    Ok((intervals, predictions))
 }
 
 /// The `level` quantile of `v` by the nearest-rank rule (the largest value when there are too
@@ -193,6 +284,28 @@ mod tests {
         assert!((hi - 3.75).abs() < 1e-12, "{hi}");
         // Everything inside: the bounds.
         assert_eq!(accepted_span(&v, &rise, 10.0), (0.0, 4.0));
+    }
+
+    #[test]
+    fn a_prediction_is_the_range_or_the_share_of_the_plausible_runs() {
+        let n = |v: f64| Measured::Number(Some(v));
+        let p = Prediction::of(
+            &[n(3.0), n(1.0), Measured::Number(None), n(2.0)],
+            Observed::Number(2.5),
+        );
+        assert_eq!(p.range, Some([1.0, 3.0]));
+        assert_eq!(p.undefined, 0.25);
+        assert!(p.holds_observed);
+        assert!(!Prediction::of(&[n(3.0), n(1.0)], Observed::Number(3.5)).holds_observed);
+        // A flag: inside when at least 10 % of the runs show the observed value.
+        let flags = |t: usize, of: usize| -> Vec<Measured> {
+            (0..of).map(|i| Measured::Flag(i < t)).collect()
+        };
+        let p = Prediction::of(&flags(1, 10), Observed::Flag(true));
+        assert_eq!(p.share_true, Some(0.1));
+        assert!(p.holds_observed);
+        assert!(!Prediction::of(&flags(0, 10), Observed::Flag(true)).holds_observed);
+        assert!(!Prediction::of(&flags(10, 10), Observed::Flag(false)).holds_observed);
     }
 
     #[test]

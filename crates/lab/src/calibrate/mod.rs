@@ -57,6 +57,8 @@ pub struct Fit {
     pub sensitivity: Vec<Sensitivity>,
     /// The 90 % interval of each fitted parameter ([`interval`]).
     pub intervals: Vec<Interval>,
+    /// What the plausible plants predict for each target, in the file's order.
+    pub predictions: Vec<interval::Prediction>,
     pub seed: u64,
     /// The values came from a search (false: given, [`assess`]).
     pub searched: bool,
@@ -210,7 +212,7 @@ fn assess_values(
         .collect::<Result<_, String>>()?;
     let f0 = best.objective;
     let names = file::fit_names(&cal.fit);
-    let intervals = interval::intervals(cal, &values, &names, tick)?;
+    let (intervals, predictions) = interval::intervals(cal, &values, &names, tick)?;
     let sensitivity = cal
         .fit
         .iter()
@@ -247,6 +249,7 @@ fn assess_values(
         best,
         sensitivity,
         intervals,
+        predictions,
         seed,
         searched: searched.is_some(),
     })

@@ -93,6 +93,19 @@ impl Sims {
         self.runs.len()
     }
 
+    /// Target `t` of `cal` as measured on every seed.
+    pub fn measured<'a>(
+        &'a self,
+        cal: &'a Calibration,
+        t: usize,
+    ) -> impl Iterator<Item = Measured> + 'a {
+        let target = &cal.targets[t];
+        let j = self.index(target.scene, None);
+        self.runs
+            .iter()
+            .map(move |r| target.metric.measure(&r[j].0))
+    }
+
     fn index(&self, scene: usize, seed: Option<u64>) -> usize {
         self.needed
             .iter()

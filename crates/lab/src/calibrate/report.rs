@@ -41,6 +41,8 @@ pub struct TargetRow {
     pub cost: f64,
     /// For a flag: the share of seeds on which it matches the observation.
     pub flag_share: Option<f64>,
+    /// What the plausible plants predict for it (the intervals' runs).
+    pub predicted: super::interval::Prediction,
     pub weight: f64,
     pub held_out: bool,
 }
@@ -92,6 +94,8 @@ pub struct Report {
     pub settle_flags: Count,
     /// The same for held-out flags: predicted, not fitted.
     pub settle_flags_held_out: Count,
+    /// Held-out observations that fall inside what the plausible plants predict.
+    pub held_out_inside_prediction: Count,
     /// The paper's claims (§5) on the calibrated runs; judged only when all nine of its
     /// figure scenes are observed (a claim compares controllers: "MPC3 the best" means
     /// nothing on a subset), empty otherwise.
@@ -233,7 +237,8 @@ impl Report {
             .iter()
             .zip(&fit.best.targets)
             .zip(&fit.best.flag_shares)
-            .map(|((t, (m, c)), share)| TargetRow {
+            .zip(&fit.predictions)
+            .map(|(((t, (m, c)), share), predicted)| TargetRow {
                 scene: name(t.scene),
                 controller: controller(t.scene),
                 metric: t.metric.name(),
@@ -241,6 +246,7 @@ impl Report {
                 measured: json_of(*m),
                 cost: *c,
                 flag_share: *share,
+                predicted: predicted.clone(),
                 weight: t.weight,
                 held_out: t.weight == 0.0,
             })
@@ -299,6 +305,13 @@ impl Report {
             .filter(|r| r.seed.is_none())
             .map(|r| (r.controller.clone(), r.metrics.clone()))
             .collect();
+        let held_out_inside_prediction = Count {
+            right: targets
+                .iter()
+                .filter(|t| t.held_out && t.predicted.holds_observed)
+                .count(),
+            of: targets.iter().filter(|t| t.held_out).count(),
+        };
         let plant_toml = plant_fragment(cal, &fit.values, fit.seed)?;
         // The fragment must read back as a plant file that gives the fitted plant.
         check_fragment(cal, &fit.values, &plant_toml)?;
@@ -324,6 +337,7 @@ impl Report {
             spearman_ise: spearman(&observed_sum, &measured_sum),
             settle_flags,
             settle_flags_held_out,
+            held_out_inside_prediction,
             claims: if paper_figures_observed(cal) == crate::paper::SCENES.len() {
                 verdict::verdicts(&named)
             } else {
@@ -391,6 +405,13 @@ impl Report {
                 s,
                 "- settling flags right (fitted): **{} of {}**",
                 self.settle_flags.right, self.settle_flags.of
+            );
+        }
+        if self.held_out_inside_prediction.of > 0 {
+            let _ = writeln!(
+                s,
+                "- held-out observations inside the range the plausible plants predict: **{} of {}**",
+                self.held_out_inside_prediction.right, self.held_out_inside_prediction.of
             );
         }
         if self.settle_flags_held_out.of > 0 {
@@ -478,7 +499,7 @@ impl Report {
             }
             let _ = writeln!(
                 s,
-                "\n## {}\n\n| scene | controller | metric | observed | measured | cost |\n|---|---|---|---|---|---|",
+                "\n## {}\n\n| scene | controller | metric | observed | measured | cost | predicted (plausible plants) | inside |\n|---|---|---|---|---|---|---|---|",
                 if held_out {
                     "Held-out observations (predicted, not fitted)"
                 } else {
@@ -493,15 +514,25 @@ impl Report {
                     serde_json::Value::Null => "–".into(),
                     other => other.to_string(),
                 };
+                let p = &t.predicted;
+                let predicted = match (p.share_true, p.range) {
+                    (Some(share), _) => format!("true on {:.0} %", 100.0 * share),
+                    (None, Some([lo, hi])) if p.undefined > 0.0 => {
+                        format!("{lo:.2} … {hi:.2}; none on {:.0} %", 100.0 * p.undefined)
+                    }
+                    (None, Some([lo, hi])) => format!("{lo:.2} … {hi:.2}"),
+                    (None, None) => "none".into(),
+                };
                 let _ = writeln!(
                     s,
-                    "| {} | {} | {} | {} | {} | {:.3} |",
+                    "| {} | {} | {} | {} | {} | {:.3} | {predicted} | {} |",
                     t.scene,
                     t.controller.to_uppercase(),
                     t.metric,
                     v(&t.observed),
                     v(&t.measured),
-                    t.cost
+                    t.cost,
+                    if p.holds_observed { "yes" } else { "no" }
                 );
             }
         }
