@@ -29,6 +29,9 @@
 //! value = 373.7                          # a number, or true/false for flags
 //! weight = 1.0                           # optional; 0 = held out: reported, not fitted
 //!
+//! [[candidate]]                           # an experiment not yet run on the rig, for --suggest
+//! scene = "lqr2_lean_probe.toml"         # relative to this file
+//!
 //! [[trajectory]]
 //! scene = "step_run.toml"
 //! csv = "rig_step_run.csv"               # ballplate's run CSV schema
@@ -65,6 +68,17 @@ pub(crate) struct RawFile {
     /// Recorded runs of the rig, compared sample by sample.
     #[serde(default)]
     trajectory: Vec<RawTrajectory>,
+    /// Experiments not yet run on the rig, ranked by `--suggest`.
+    #[serde(default)]
+    candidate: Vec<RawCandidate>,
+}
+
+/// An experiment one could run next.
+#[derive(Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+struct RawCandidate {
+    /// Its scene (controller, set-points, duration), relative to this file.
+    scene: PathBuf,
 }
 
 /// How each candidate plant is judged.
@@ -264,6 +278,8 @@ pub struct Calibration {
     pub scenes: Vec<SceneSource>,
     pub targets: Vec<Target>,
     pub trajectories: Vec<Trajectory>,
+    /// Experiments not yet run on the rig (`[[candidate]]`), for `--suggest`.
+    pub candidates: Vec<SceneSource>,
     /// Applied to every scene before the fit (`--plant`, `--set`).
     pub base: Vec<Override>,
 }
@@ -324,6 +340,7 @@ impl Calibration {
             scenes: Vec::new(),
             targets: Vec::new(),
             trajectories: Vec::new(),
+            candidates: Vec::new(),
             base: base.to_vec(),
         };
         for t in &raw.target {
@@ -331,6 +348,18 @@ impl Calibration {
         }
         for t in &raw.trajectory {
             cal.scene_index(dir, &t.scene)?;
+        }
+        for (i, c) in raw.candidate.iter().enumerate() {
+            let path = dir.join(&c.scene);
+            let text = std::fs::read_to_string(&path).map_err(|e| {
+                err(format!(
+                    "candidate[{i}]: scene {}: cannot read it: {e}",
+                    path.display()
+                ))
+            })?;
+            let scene = overrides::parse_scene(&text, &path, &cal.base)
+                .map_err(|e| err(format!("candidate[{i}]: {}", e.0)))?;
+            cal.candidates.push(SceneSource { path, text, scene });
         }
 
         for (i, f) in raw.fit.iter().enumerate() {
@@ -413,7 +442,7 @@ impl Calibration {
                             .filter(|(k, _)| *k == i || related.contains(k))
                             .map(|(_, o)| o),
                     );
-                    for s in &cal.scenes {
+                    for s in cal.scenes.iter().chain(&cal.candidates) {
                         overrides::parse_scene(&s.text, &s.path, &o).map_err(|e| {
                             err(format!(
                                 "fit[{i}] (key {}): {bound} = {} is not a valid value: {}",

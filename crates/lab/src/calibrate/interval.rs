@@ -236,7 +236,7 @@ pub fn intervals(
 
 /// The `level` quantile of `v` by the nearest-rank rule (the largest value when there are too
 /// few to tell the quantile from it).
-fn quantile(v: &[f64], level: f64) -> f64 {
+pub(super) fn quantile(v: &[f64], level: f64) -> f64 {
     let mut s = v.to_vec();
     s.sort_by(f64::total_cmp);
     let rank = ((level * s.len() as f64).ceil() as usize).clamp(1, s.len());

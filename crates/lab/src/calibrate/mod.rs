@@ -11,6 +11,7 @@ pub mod metric;
 pub mod objective;
 mod optimise;
 pub mod report;
+pub mod suggest;
 pub mod trajectory;
 
 pub use file::{Calibration, FitParam, Observed, Target, Trajectory};
