@@ -1,9 +1,10 @@
 //! `ballplate calibrate <calib.toml> [--out DIR] [--jobs N] [--seed N] [--at PLANT] [--json]`:
 //! fits one plant to a rig's observations (or, with `--at`, reports at given values) and writes `DIR/plant.toml` (a scene fragment for `--plant`),
-//! `DIR/report.md` and `DIR/report.json`.
+//! `DIR/report.md` and `DIR/report.json`. Ctrl-C or SIGTERM stops the search once the
+//! evaluations in flight end, and nothing is written (`interrupt.rs`).
 
-use crate::Failure;
 use crate::output::ready_dir;
+use crate::{Failure, interrupt};
 use ballplate_lab::calibrate::{self, Calibration, Progress, report::Report};
 use ballplate_lab::overrides::Override;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -58,9 +59,15 @@ pub fn run(
                 .map_err(|e| Failure::input(format!("{}: {e}", plant.display())))?;
             calibrate::assess(&cal, values, jobs)
         }
-        None => calibrate::calibrate(&cal, seed, jobs, &progress),
+        None => calibrate::calibrate_until(&cal, seed, jobs, &progress, Some(&interrupt::STOP)),
     }
-    .map_err(|e| Failure::other(format!("{}: {e}", path.display())))?;
+    .map_err(|e| {
+        if interrupt::requested() {
+            interrupt::failure(format!("{}: nothing written", path.display()))
+        } else {
+            Failure::other(format!("{}: {e}", path.display()))
+        }
+    })?;
     bar.finish_and_clear();
     let wall_s = started.elapsed().as_secs_f64();
     let report = Report::new(&cal, &fit).map_err(Failure::other)?;

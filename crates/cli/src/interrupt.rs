@@ -1,7 +1,8 @@
-//! Ctrl-C (SIGINT) and SIGTERM during `run`, `replay` and `sweep`: the handler only raises a
-//! flag; runs read it every control period (`RunOptions::stop`) and end as `Interrupted`, the
-//! commands read it between runs. Nothing cut short is written, everything finished stays, and
-//! the command says so in one line and exits with 128 + the signal's number (130, 143).
+//! Ctrl-C (SIGINT) and SIGTERM during `run`, `replay`, `sweep` and `calibrate`: the handler
+//! only raises a flag; runs read it every control period (`RunOptions::stop`) and end as
+//! `Interrupted`, the commands read it between runs (a calibration between evaluations).
+//! Nothing cut short is written, everything finished stays, and the command says so in one
+//! line and exits with 128 + the signal's number (130, 143).
 //! A second signal of the same kind is not caught: it ends the process at once, as without
 //! the handler (a way out should a stop ever hang; a `.partial` file may then stay behind).
 

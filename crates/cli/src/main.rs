@@ -135,7 +135,7 @@ enum Command {
         #[arg(long)]
         jobs: Option<usize>,
         /// Run only every N-th point starting at I (for splitting a sweep over machines).
-        #[arg(long, value_name = "I/N", value_parser = sweep_cmd::parse_shard, default_value = "0/1")]
+        #[arg(long, value_name = "I/N", value_parser = ballplate_lab::sweep::parse_shard, default_value = "0/1")]
         shard: (usize, usize),
         #[arg(long)]
         json: bool,
@@ -308,7 +308,10 @@ fn main() -> ExitCode {
     };
     if matches!(
         cli.command,
-        Command::Run { .. } | Command::Replay { .. } | Command::Sweep { .. }
+        Command::Run { .. }
+            | Command::Replay { .. }
+            | Command::Sweep { .. }
+            | Command::Calibrate { .. }
     ) {
         // Still one thread: the handlers are in place before any worker starts.
         interrupt::install();

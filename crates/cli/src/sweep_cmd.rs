@@ -11,23 +11,6 @@ use ballplate_lab::sweep::{SweepOptions, run_preset, run_sweep};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-/// Parses `I/N` with 0 ≤ I < N.
-pub fn parse_shard(s: &str) -> Result<(usize, usize), String> {
-    let (i, n) = s.split_once('/').ok_or("expected I/N, e.g. 0/4")?;
-    let (i, n): (usize, usize) = (
-        i.trim()
-            .parse()
-            .map_err(|_| format!("shard index {i:?} is not a number"))?,
-        n.trim()
-            .parse()
-            .map_err(|_| format!("shard count {n:?} is not a number"))?,
-    );
-    if n == 0 || i >= n {
-        return Err(format!("shard {i}/{n}: need 0 ≤ I < N"));
-    }
-    Ok((i, n))
-}
-
 pub fn run(
     path: &Path,
     out: &Path,

@@ -1,5 +1,6 @@
 //! Stopped half way by SIGINT or SIGTERM, `replay` and `run` keep every finished output whole,
-//! leave no partial file, say in one line what was kept and exit with 128 + the signal; an
+//! leave no partial file, say in one line what was kept and exit with 128 + the signal
+//! (`calibrate` writes nothing); an
 //! output place that cannot be written is refused before any physics runs. (The sweep's stop
 //! and resume is in `sweep.rs`.)
 #![cfg(unix)]
@@ -220,6 +221,44 @@ fn run_stopped_by_sigterm_writes_nothing_and_says_where_it_stopped() {
     )));
     // Nothing but the scene: no recording or table of a run cut short, no partial file.
     assert_eq!(names(&dir), ["long.toml"]);
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn calibrate_stopped_by_sigint_writes_nothing() {
+    let dir = scratch("int-cal");
+    std::fs::write(
+        dir.join("scene.toml"),
+        "duration_s = 20.0\n[controller]\npreset = \"lqr2\"\n",
+    )
+    .unwrap();
+    // 8 particles for 20 iterations of a 20 s run: minutes of physics.
+    let cal = dir.join("cal.toml");
+    std::fs::write(
+        &cal,
+        "[optimiser]\nparticles = 8\niterations = 20\n[[fit]]\nkey = \"plant.ball.viscous_rolling_s\"\nmin = 0.0\nmax = 1.0\n[[target]]\nscene = \"scene.toml\"\nmetric = \"ise.x\"\nvalue = 100.0\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let mut child = spawn(&[
+        "calibrate",
+        cal.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--jobs",
+        "1",
+    ]);
+    let pid = child.id();
+    wait_until(&mut child, "the handler was installed", || {
+        catches(pid, libc::SIGINT)
+    });
+    signal(&child, libc::SIGINT);
+    let result = child.wait_with_output().unwrap();
+    assert_eq!(result.status.code(), Some(130));
+    let line = interrupted_line(&result);
+    assert!(line.contains("nothing written"), "{line}");
+    assert!(result.stdout.is_empty(), "{line}");
+    assert_eq!(names(&out), Vec::<String>::new());
 }
 
 #[test]

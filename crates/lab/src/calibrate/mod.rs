@@ -14,12 +14,12 @@ pub mod trajectory;
 
 pub use file::{Calibration, FitParam, Observed, Target, Trajectory};
 pub use objective::Evaluation;
-pub use optimise::Progress;
+pub use optimise::{Progress, STOPPED};
 
 use optimise::Problem;
 use rayon::prelude::*;
 use std::sync::Mutex;
-use std::sync::atomic::AtomicUsize;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// Fraction of a parameter's range by which the profile steps away from the best point.
 pub const PROFILE_STEP: f64 = 0.1;
@@ -77,6 +77,18 @@ pub fn calibrate(
     jobs: Option<usize>,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<Fit, String> {
+    calibrate_until(cal, seed, jobs, progress, None)
+}
+
+/// [`calibrate`] that ends early, with the error [`STOPPED`], once `stop` is raised (Ctrl-C):
+/// the evaluations in flight finish, no new one starts, and nothing is returned to write.
+pub fn calibrate_until(
+    cal: &Calibration,
+    seed: u64,
+    jobs: Option<usize>,
+    progress: &(dyn Fn(Progress) + Sync),
+    stop: Option<&AtomicBool>,
+) -> Result<Fit, String> {
     let pool = worker_pool(jobs)?;
     let problem = Problem {
         cal,
@@ -84,9 +96,13 @@ pub fn calibrate(
         planned: planned_evaluations(cal),
         best: Mutex::new(f64::INFINITY),
         progress,
+        stop,
     };
     pool.install(|| {
         let (values, _, searched) = optimise::search(problem, seed)?;
+        if stop.is_some_and(|s| s.load(Ordering::SeqCst)) {
+            return Err(STOPPED.into());
+        }
         assess_values(cal, values, Some(searched), seed)
     })
 }

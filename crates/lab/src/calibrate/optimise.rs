@@ -10,7 +10,7 @@ use argmin::solver::particleswarm::ParticleSwarm;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use rand_xoshiro::rand_core::SeedableRng;
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// How far the search has come.
 #[derive(Clone, Copy, Debug)]
@@ -27,7 +27,12 @@ pub(super) struct Problem<'a> {
     pub planned: usize,
     pub best: Mutex<f64>,
     pub progress: &'a (dyn Fn(Progress) + Sync),
+    /// Raised from outside to stop (Ctrl-C): evaluations not yet begun fail with [`STOPPED`].
+    pub stop: Option<&'a AtomicBool>,
 }
+
+/// The error of an evaluation refused because a stop was asked for.
+pub const STOPPED: &str = "stopped before the calibration finished";
 
 impl Problem<'_> {
     /// The plant values of a point of the unit cube.
@@ -41,6 +46,9 @@ impl Problem<'_> {
     }
 
     pub fn objective(&self, values: &[f64]) -> Result<f64, String> {
+        if self.stop.is_some_and(|s| s.load(Ordering::SeqCst)) {
+            return Err(STOPPED.into());
+        }
         let j = objective::evaluate(self.cal, values)?.objective;
         let evaluations = self.evaluations.fetch_add(1, Ordering::Relaxed) + 1;
         let best = match self.best.lock() {

@@ -67,6 +67,23 @@ pub struct SweepPoint {
     pub scene: Scene,
 }
 
+/// Parses a shard `I/N` (`--shard`) with 0 ≤ I < N.
+pub fn parse_shard(s: &str) -> Result<(usize, usize), String> {
+    let (i, n) = s.split_once('/').ok_or("expected I/N, e.g. 0/4")?;
+    let (i, n): (usize, usize) = (
+        i.trim()
+            .parse()
+            .map_err(|_| format!("shard index {i:?} is not a number"))?,
+        n.trim()
+            .parse()
+            .map_err(|_| format!("shard count {n:?} is not a number"))?,
+    );
+    if n == 0 || i >= n {
+        return Err(format!("shard {i}/{n}: need 0 ≤ I < N"));
+    }
+    Ok((i, n))
+}
+
 /// Reads a sweep file and expands its grid into validated scenes. `shard` = (i, n) keeps the
 /// points whose index is i modulo n. `base` overrides (a `--plant` file) apply to every point
 /// before its grid values.
