@@ -42,6 +42,19 @@ pub fn source(
     plant: Option<PathBuf>,
 ) -> PyResult<SceneSource> {
     let (text, path) = scene_text(scene)?;
+    Ok(SceneSource {
+        text,
+        path,
+        overrides: lab_overrides(set, plant)?,
+    })
+}
+
+/// The plant file's keys followed by `set` (so `set` wins), as the command line's `--plant`
+/// and `--set` combine.
+pub fn lab_overrides(
+    set: Option<&Bound<'_, PyAny>>,
+    plant: Option<PathBuf>,
+) -> PyResult<Vec<Override>> {
     let mut all = match plant {
         Some(p) => overrides::load_plant_file(&p).map_err(|e| PyValueError::new_err(e.0))?,
         None => Vec::new(),
@@ -49,11 +62,7 @@ pub fn source(
     if let Some(set) = set {
         all.extend(overrides_of(set)?);
     }
-    Ok(SceneSource {
-        text,
-        path,
-        overrides: all,
-    })
+    Ok(all)
 }
 
 /// A str that holds a line break or a `=` and is no file is scene text; anything else is a

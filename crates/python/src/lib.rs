@@ -10,6 +10,7 @@
 mod args;
 mod env;
 mod run;
+mod studies;
 mod table;
 mod twin;
 
@@ -23,6 +24,13 @@ fn _ballplate(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run::run, m)?)?;
     m.add_function(wrap_pyfunction!(args::load_scene, m)?)?;
     m.add_class::<run::Run>()?;
+    m.add_function(wrap_pyfunction!(studies::replay_paper, m)?)?;
+    m.add_class::<studies::Replay>()?;
+    m.add_function(wrap_pyfunction!(studies::sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(studies::sweep_points, m)?)?;
+    m.add_function(wrap_pyfunction!(studies::sweep_point, m)?)?;
+    m.add_function(wrap_pyfunction!(studies::sweep_table, m)?)?;
+    m.add_function(wrap_pyfunction!(studies::calibrate_plant, m)?)?;
     m.add_class::<twin::Twin>()?;
     m.add_class::<twin::PresetController>()?;
     m.add_class::<twin::TickRecord>()?;

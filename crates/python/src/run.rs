@@ -101,14 +101,39 @@ impl Run {
     }
 }
 
+/// Stop flags of the calls in progress and of those that ended, for reuse: the library's
+/// runs take a `&'static` flag (the command line's is a static), and a call may run on any
+/// Python thread, so each call takes its own flag from here and gives it back at its end.
+static FLAGS: Mutex<Vec<&'static AtomicBool>> = Mutex::new(Vec::new());
+
+/// A lowered stop flag for one call, given back to [`FLAGS`] when dropped.
+struct Flag(&'static AtomicBool);
+
+impl Flag {
+    fn take() -> Self {
+        let free = FLAGS.lock().unwrap_or_else(|e| e.into_inner()).pop();
+        let flag = free.unwrap_or_else(|| Box::leak(Box::new(AtomicBool::new(false))));
+        flag.store(false, Ordering::SeqCst);
+        Flag(flag)
+    }
+}
+
+impl Drop for Flag {
+    fn drop(&mut self) {
+        FLAGS.lock().unwrap_or_else(|e| e.into_inner()).push(self.0);
+    }
+}
+
 /// Runs `f` with `stop` on a worker thread with the GIL released, checking for signals
 /// (Ctrl-C) on this thread meanwhile: a signal raises `stop`, waits for `f` to end (within
 /// one control period) and returns the signal's exception (`KeyboardInterrupt`).
 pub fn with_signals<T: Send>(
     py: Python<'_>,
-    f: impl FnOnce(&AtomicBool) -> T + Send,
+    f: impl FnOnce(&'static AtomicBool) -> T + Send,
 ) -> PyResult<T> {
-    let stop = AtomicBool::new(false);
+    // Dropped after the worker has ended (the scope below joins it): nothing holds it then.
+    let flag = Flag::take();
+    let stop = flag.0;
     // Set by the worker when `f` returns; a condition variable wakes this thread at once.
     let done = (Mutex::new(false), Condvar::new());
     let wait = |timeout: Option<Duration>| {
@@ -137,7 +162,7 @@ pub fn with_signals<T: Send>(
                 }
             }
             let _finish = Finish(&done);
-            f(&stop)
+            f(stop)
         });
         let mut signal = None;
         while !py.detach(|| wait(Some(Duration::from_millis(50)))) {

@@ -2,9 +2,6 @@
 
 import json
 import math
-import os
-import shutil
-import signal
 import subprocess
 
 import numpy as np
@@ -12,7 +9,7 @@ import pandas as pd
 import pytest
 
 import ballplate
-from conftest import MPC3, PID, ROOT, SCENES
+from conftest import MPC3, PID, ROOT, SCENES, cli, interrupt_after
 
 
 def strip_wall(m):
@@ -117,23 +114,8 @@ def test_bad_scene_is_value_error():
 
 def test_ctrl_c_raises_keyboard_interrupt():
     # SIGINT 0.2 s into a run of a simulated day: the run stops and raises.
-    old = signal.signal(signal.SIGINT, signal.default_int_handler)
-    signal.setitimer(signal.ITIMER_REAL, 0.2)
-    alarm = signal.signal(signal.SIGALRM, lambda *_: os.kill(os.getpid(), signal.SIGINT))
-    try:
-        with pytest.raises(KeyboardInterrupt):
-            ballplate.run(MPC3, set={"duration_s": 86400})
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, alarm)
-        signal.signal(signal.SIGINT, old)
-
-
-def cli():
-    exe = os.environ.get("BALLPLATE_BIN") or shutil.which("ballplate")
-    if not exe:
-        pytest.skip("no ballplate binary (set BALLPLATE_BIN) to compare with")
-    return exe
+    with interrupt_after(0.2), pytest.raises(KeyboardInterrupt):
+        ballplate.run(MPC3, set={"duration_s": 86400})
 
 
 @pytest.mark.parametrize("scene", [MPC3, PID])

@@ -5,6 +5,10 @@ Everything here calls the library the ``ballplate`` command calls:
 * :func:`run` — one scene run as ``ballplate run`` runs it; ``.metrics`` is the dict
   ``ballplate run --json`` prints, ``.table()`` the run CSV's columns, ``.save(rrd, csv)``
   its files.
+* :func:`replay`, :func:`sweep`, :func:`calibrate` — ``ballplate replay``, ``sweep`` (journal
+  and resume included) and ``calibrate`` with the same options; results as the commands'
+  ``--json`` objects with DataFrames (:mod:`ballplate.studies`). :func:`ballplate.ray.sweep`
+  runs a sweep's points as Ray tasks and gives the same table.
 * :class:`Twin` — the steppable twin, one control period per ``step``.
 * :class:`PresetController` — the firmware's control loop with a scene's preset.
 * ``gymnasium.make("ballplate/BallPlate-v0", scene=...)`` and
@@ -12,7 +16,8 @@ Everything here calls the library the ``ballplate`` command calls:
   imported (see :mod:`ballplate.env` and :mod:`ballplate.vector`).
 
 Bad input (a scene, a ``set`` key) raises ``ValueError`` with the command line's one-line
-message; Ctrl-C during a run raises ``KeyboardInterrupt`` and writes nothing.
+message; Ctrl-C during a run, replay, sweep or calibration raises ``KeyboardInterrupt`` and leaves no
+partial file.
 """
 
 from ._ballplate import (
@@ -25,9 +30,16 @@ from ._ballplate import (
     load_scene as check,
     run,
 )
+from .studies import Calibration, Replay, Sweep, calibrate, replay, sweep
 
 __all__ = [
     "CSV_HEADER",
+    "Calibration",
+    "Replay",
+    "Sweep",
+    "calibrate",
+    "replay",
+    "sweep",
     "PresetController",
     "Run",
     "TickRecord",
