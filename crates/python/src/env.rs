@@ -272,6 +272,21 @@ fn step_dict<'py>(py: Python<'py>, s: &StepOut) -> PyResult<Bound<'py, PyDict>> 
     Ok(d)
 }
 
+/// Starts an episode of `core` (seed, `set` overrides) with the GIL released; the first
+/// observation. Shared by the single env's and the vector env's resets.
+fn reset_core<'py>(
+    py: Python<'py>,
+    core: &mut Core,
+    seed: u64,
+    set: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Bound<'py, PyArray1<f32>>> {
+    let extra = overrides_from(set)?;
+    let obs = py
+        .detach(|| core.reset(seed, &extra))
+        .map_err(value_error)?;
+    Ok(PyArray1::from_vec(py, obs))
+}
+
 fn overrides_from(set: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<Override>> {
     match set {
         Some(s) if !s.is_none() => crate::args::overrides_of(s),
@@ -384,11 +399,7 @@ impl EnvCore {
         seed: u64,
         set: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray1<f32>>> {
-        let extra = overrides_from(set)?;
-        let obs = py
-            .detach(|| self.core.reset(seed, &extra))
-            .map_err(value_error)?;
-        Ok(PyArray1::from_vec(py, obs))
+        reset_core(py, &mut self.core, seed, set)
     }
 
     /// One control period with `action` (servo-arm angles [rad]). Returns
@@ -525,16 +536,12 @@ impl VecCore {
         seed: u64,
         set: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray1<f32>>> {
-        let extra = overrides_from(set)?;
         let n = self.cores.len();
         let core = self
             .cores
             .get_mut(i)
             .ok_or_else(|| value_error(format!("environment {i} of {n}")))?;
-        let obs = py
-            .detach(|| core.reset(seed, &extra))
-            .map_err(value_error)?;
-        Ok(PyArray1::from_vec(py, obs))
+        reset_core(py, core, seed, set)
     }
 
     /// Steps every environment whose `mask` entry is true with its row of `actions`

@@ -114,6 +114,27 @@ def parse_observe(observe) -> tuple[str, ...]:
     return observe
 
 
+def core_options(set, plant, action_penalty, clip, observe) -> tuple[tuple[str, ...], dict]:
+    """The extra observation blocks and the native core's keyword arguments, checked, for the
+    single env and the vector env alike."""
+    blocks = parse_observe(observe)
+    return blocks, dict(
+        set=set,
+        plant=plant,
+        action_penalty=float(action_penalty),
+        clip=bool(clip),
+        observe_raw="raw" in blocks,
+        observe_truth="truth" in blocks,
+    )
+
+
+def checked_reward_fn(reward_fn):
+    """``reward_fn`` when it is None or callable, else ``ValueError``."""
+    if reward_fn is not None and not callable(reward_fn):
+        raise ValueError("reward_fn must be callable (obs, action, info) -> float")
+    return reward_fn
+
+
 def action_bound(u_max: float) -> np.float32:
     """u_max as float32, rounded down so the action space's edge is a legal action."""
     b = np.float32(u_max)

@@ -57,9 +57,10 @@ from . import _ballplate
 from ._episode import (
     Randomizer,
     action_bound,
+    checked_reward_fn,
+    core_options,
     episode_inputs,
     observation_names,
-    parse_observe,
 )
 
 
@@ -84,20 +85,10 @@ class BallPlateEnv(gym.Env):
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or 'rerun', got {render_mode!r}")
-        self._observe = parse_observe(observe)
-        self._core = _ballplate.EnvCore(
-            scene,
-            set=set,
-            plant=plant,
-            action_penalty=float(action_penalty),
-            clip=bool(clip),
-            observe_raw="raw" in self._observe,
-            observe_truth="truth" in self._observe,
-        )
+        self._observe, kw = core_options(set, plant, action_penalty, clip, observe)
+        self._core = _ballplate.EnvCore(scene, **kw)
         self._randomizer = Randomizer(randomize, self._core.check_set)
-        if reward_fn is not None and not callable(reward_fn):
-            raise ValueError("reward_fn must be callable (obs, action, info) -> float")
-        self._reward_fn = reward_fn
+        self._reward_fn = checked_reward_fn(reward_fn)
         self.render_mode = render_mode
         self._rrd_dir = os.fspath(rrd_dir)
         u = action_bound(self._core.u_max)

@@ -25,9 +25,10 @@ from . import _ballplate
 from ._episode import (
     Randomizer,
     action_bound,
+    checked_reward_fn,
+    core_options,
     episode_inputs,
     observation_names,
-    parse_observe,
 )
 
 
@@ -55,22 +56,12 @@ class BallPlateVectorEnv(VectorEnv):
             raise ValueError("scene is required: a scene file's path or its TOML text")
         if render_mode is not None:
             raise ValueError("the vector env does not render; record single envs with render_mode='rerun'")
-        self._observe = parse_observe(observe)
-        kw = dict(
-            set=set,
-            plant=plant,
-            action_penalty=float(action_penalty),
-            clip=bool(clip),
-            observe_raw="raw" in self._observe,
-            observe_truth="truth" in self._observe,
-        )
+        self._observe, kw = core_options(set, plant, action_penalty, clip, observe)
         # One single core for the spaces and the checks of `randomize`, as the single env has.
         probe = _ballplate.EnvCore(scene, **kw)
         self._randomizer = Randomizer(randomize, probe.check_set)
         self._core = _ballplate.VecCore(int(num_envs), scene, num_threads=num_threads, **kw)
-        if reward_fn is not None and not callable(reward_fn):
-            raise ValueError("reward_fn must be callable (obs, action, info) -> float")
-        self._reward_fn = reward_fn
+        self._reward_fn = checked_reward_fn(reward_fn)
         self.num_envs = int(num_envs)
         self.render_mode = None
         u = action_bound(probe.u_max)
