@@ -1,6 +1,7 @@
 """ballplate.ray.sweep: a sweep's points as Ray tasks on a local ray.init(num_cpus=2) give the
 table `ballplate sweep` writes."""
 
+import os
 import subprocess
 
 import pytest
@@ -16,6 +17,8 @@ SWEEP = DATA / "sweep_small.toml"
 
 @pytest.fixture(scope="module")
 def local_ray():
+    # A local instance that sends nothing anywhere: no usage report, no dashboard.
+    os.environ["RAY_USAGE_STATS_ENABLED"] = "0"
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
     yield
     ray.shutdown()
