@@ -65,6 +65,13 @@ def test_replay_refuses_controller_keys_before_writing(tmp_path):
     assert not (tmp_path / "o").exists()
 
 
+def test_ctrl_c_stops_a_replay_and_writes_nothing_cut_short(tmp_path):
+    out = tmp_path / "o"
+    with interrupt_after(0.5), pytest.raises(KeyboardInterrupt):
+        ballplate.replay(out=out, jobs=2, set={"duration_s": 86400})
+    assert list(out.iterdir()) == []
+
+
 # --- sweep ----------------------------------------------------------------------------------
 
 
