@@ -1,9 +1,10 @@
 //! `ballplate calibrate <calib.toml> [--out DIR] [--jobs N] [--seed N] [--at PLANT] [--json]`:
 //! fits one plant to a rig's observations (or, with `--at`, reports at given values) and writes `DIR/plant.toml` (a scene fragment for `--plant`),
-//! `DIR/report.md` and `DIR/report.json`.
+//! `DIR/report.md` and `DIR/report.json`. Ctrl-C or SIGTERM stops the search once the
+//! evaluations in flight end, and nothing is written (`interrupt.rs`).
 
-use crate::Failure;
 use crate::output::ready_dir;
+use crate::{Failure, interrupt};
 use ballplate_lab::calibrate::{self, Calibration, Progress, report::Report};
 use ballplate_lab::overrides::Override;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -12,16 +13,32 @@ use std::io::IsTerminal;
 use std::path::Path;
 use std::time::Instant;
 
-pub fn run(
-    path: &Path,
-    out: &Path,
-    jobs: Option<usize>,
-    seed: u64,
-    at: Option<&Path>,
-    json: bool,
-    base: &[Override],
-) -> Result<(), Failure> {
+/// What `calibrate` was asked for besides the file.
+pub struct Options<'a> {
+    pub out: &'a Path,
+    pub jobs: Option<usize>,
+    pub seed: u64,
+    pub at: Option<&'a Path>,
+    pub json: bool,
+    pub suggest: bool,
+}
+
+pub fn run(path: &Path, options: Options<'_>, base: &[Override]) -> Result<(), Failure> {
+    let Options {
+        out,
+        jobs,
+        seed,
+        at,
+        json,
+        suggest,
+    } = options;
     let cal = Calibration::load(path, base).map_err(|e| Failure::input(e.0))?;
+    if suggest && cal.candidates.is_empty() {
+        return Err(Failure::input(format!(
+            "{}: --suggest ranks the file's [[candidate]] experiments, and it lists none",
+            path.display()
+        )));
+    }
     // Refuse an unusable output folder (unwritable, full) before any physics runs.
     ready_dir(out)?;
 
@@ -58,12 +75,22 @@ pub fn run(
                 .map_err(|e| Failure::input(format!("{}: {e}", plant.display())))?;
             calibrate::assess(&cal, values, jobs)
         }
-        None => calibrate::calibrate(&cal, seed, jobs, &progress),
+        None => calibrate::calibrate_until(&cal, seed, jobs, &progress, Some(&interrupt::STOP)),
     }
-    .map_err(|e| Failure::other(format!("{}: {e}", path.display())))?;
+    .map_err(|e| {
+        if interrupt::requested() {
+            interrupt::failure(format!("{}: nothing written", path.display()))
+        } else {
+            Failure::other(format!("{}: {e}", path.display()))
+        }
+    })?;
     bar.finish_and_clear();
     let wall_s = started.elapsed().as_secs_f64();
-    let report = Report::new(&cal, &fit).map_err(Failure::other)?;
+    let mut report = Report::new(&cal, &fit).map_err(Failure::other)?;
+    if suggest {
+        report.suggestions = calibrate::suggest::suggest(&cal, &fit.values, &fit.intervals)
+            .map_err(|e| Failure::other(format!("{}: {e}", path.display())))?;
+    }
 
     report.write(out).map_err(Failure::from)?;
     let mut obj = report.to_json().map_err(Failure::from)?;
@@ -115,6 +142,16 @@ pub fn run(
                 "  the paper's claims that hold: {} of {}",
                 report.claims.iter().filter(|c| c.holds).count(),
                 report.claims.len()
+            );
+        }
+        for (n, c) in report.suggestions.iter().enumerate() {
+            println!(
+                "  next experiment #{}: {} would leave {}'s interval {:.0} % of its bounds wide (now {:.0} %)",
+                n + 1,
+                c.scene,
+                c.parameter,
+                100.0 * c.width_after,
+                100.0 * c.width_now
             );
         }
         println!(

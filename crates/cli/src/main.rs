@@ -135,7 +135,7 @@ enum Command {
         #[arg(long)]
         jobs: Option<usize>,
         /// Run only every N-th point starting at I (for splitting a sweep over machines).
-        #[arg(long, value_name = "I/N", value_parser = sweep_cmd::parse_shard, default_value = "0/1")]
+        #[arg(long, value_name = "I/N", value_parser = ballplate_lab::sweep::parse_shard, default_value = "0/1")]
         shard: (usize, usize),
         #[arg(long)]
         json: bool,
@@ -206,6 +206,10 @@ enum Command {
         /// committed calibration on today's physics).
         #[arg(long, value_name = "PLANT")]
         at: Option<PathBuf>,
+        /// Rank the file's [[candidate]] experiments by how far each would shrink the widest
+        /// 90 % interval (the next run to make on the rig).
+        #[arg(long)]
+        suggest: bool,
         #[arg(long)]
         json: bool,
         #[command(flatten)]
@@ -308,7 +312,10 @@ fn main() -> ExitCode {
     };
     if matches!(
         cli.command,
-        Command::Run { .. } | Command::Replay { .. } | Command::Sweep { .. }
+        Command::Run { .. }
+            | Command::Replay { .. }
+            | Command::Sweep { .. }
+            | Command::Calibrate { .. }
     ) {
         // Still one thread: the handlers are in place before any worker starts.
         interrupt::install();
@@ -411,10 +418,19 @@ fn main() -> ExitCode {
             jobs,
             seed,
             at,
+            suggest,
             json,
             lab,
         } => lab.overrides().and_then(|o| {
-            calibrate_cmd::run(&calibration, &out, jobs, seed, at.as_deref(), json, &o)
+            let options = calibrate_cmd::Options {
+                out: &out,
+                jobs,
+                seed,
+                at: at.as_deref(),
+                json,
+                suggest,
+            };
+            calibrate_cmd::run(&calibration, options, &o)
         }),
     };
     match result {

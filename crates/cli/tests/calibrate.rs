@@ -283,3 +283,72 @@ fn the_papers_claims_are_judged_only_with_all_nine_figures() {
     assert!(md.contains("not judged"), "{md}");
     assert!(!md.contains("claims that hold"), "{md}");
 }
+
+#[test]
+fn suggest_ranks_the_experiment_that_decides_the_widest_interval_first() {
+    let d = scratch("suggest");
+    // x ISE alone hardly sees a lean on y: its interval stays wide.
+    write(
+        &d,
+        "lqr2_hold.toml",
+        "duration_s = 4.0\n[controller]\npreset = \"lqr2\"\n[setpoints]\nkind = \"steps\"\nsteps = [{ t_s = 0.0, x_mm = 0.0, y_mm = 0.0 }]\n",
+    );
+    write(
+        &d,
+        "short.toml",
+        "duration_s = 0.3\n[controller]\npreset = \"mpc3\"\n[setpoints]\nkind = \"steps\"\nsteps = [{ t_s = 0.0, x_mm = 0.0, y_mm = 0.0 }]\n",
+    );
+    let cal = calibration(
+        &d,
+        "[[fit]]\nkey = \"plant.plate.level_error_rad[1]\"\nmin = -0.002\nmax = 0.002\n",
+        &format!(
+            "{TARGET}\n[[candidate]]\nscene = \"short.toml\"\n[[candidate]]\nscene = \"lqr2_hold.toml\"\n"
+        ),
+    );
+    let out_dir = d.join("out");
+    let o = ballplate(&[
+        "calibrate",
+        &cal,
+        "--suggest",
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let s = report["suggestions"].as_array().unwrap();
+    assert_eq!(s.len(), 2, "{report}");
+    assert!(
+        s[0]["scene"].as_str().unwrap().ends_with("lqr2_hold.toml"),
+        "{report}"
+    );
+    let (now, after) = (
+        s[0]["width_now"].as_f64().unwrap(),
+        s[0]["width_after"].as_f64().unwrap(),
+    );
+    assert!(now >= 0.2, "the lean's interval is not wide: {report}");
+    assert!(
+        after < 0.5 * now,
+        "the LQR2 hold would not narrow it: {report}"
+    );
+    assert!(
+        std::fs::read_to_string(out_dir.join("report.md"))
+            .unwrap()
+            .contains("## The next experiment")
+    );
+    // --suggest on a file without candidates, and a candidate that does not exist: exit 2.
+    let none = calibration(&d, FIT, TARGET);
+    assert_bad_input(
+        &ballplate(&["calibrate", &none, "--suggest"]),
+        &["[[candidate]]"],
+    );
+    let missing = calibration(
+        &d,
+        FIT,
+        &format!("{TARGET}\n[[candidate]]\nscene = \"absent.toml\"\n"),
+    );
+    assert_bad_input(
+        &ballplate(&["calibrate", &missing]),
+        &["candidate[0]", "absent.toml", "cannot read"],
+    );
+}

@@ -11,6 +11,12 @@
 //! its true value. The threshold is the 90 % quantile of r_p over the seeds — with fewer than
 //! ten seeds the largest of them, which errs wide. This is a likelihood-ratio style confidence
 //! set whose statistic's null distribution is estimated by a parametric bootstrap at the fit.
+//!
+//! When the twin cannot reproduce the observations (the objective at the fit is well above
+//! what noise alone leaves at the truth, the pseudo-rigs' J_p(fit)), the misfit, not the
+//! noise, sets how fast J rises: the threshold is scaled by J(fit) / mean_p J_p(fit) when
+//! that exceeds 1 — as a least-squares profile interval takes its variance from the residuals
+//! of the fit rather than from an assumed noise level.
 //! Holding the others at the fit (a slice, not a re-fit) makes it narrower where parameters
 //! trade off against each other; the coverage study under `bench/` measures how often the
 //! intervals hold the truth.
@@ -62,8 +68,12 @@ pub struct Interval {
     pub hi: f64,
     /// Its width as a share of the parameter's bounds.
     pub width: f64,
-    /// The rise of the objective that noise alone gives at the truth (the threshold).
+    /// The rise of the objective accepted: what noise alone gives at the truth, times
+    /// [`Interval::misfit`].
     pub threshold: f64,
+    /// J at the fit over what noise alone leaves at the truth, at least 1: how far the twin
+    /// is from reproducing the observations.
+    pub misfit: f64,
     /// Narrower than [`PINNED_WIDTH`] of the bounds.
     pub pinned: bool,
     /// The profile: (value, rise of the objective over its minimum on the grid).
@@ -141,11 +151,11 @@ pub fn intervals(
     cal: &Calibration,
     values: &[f64],
     names: &[String],
-    tick: &(dyn Fn() + Sync),
+    tick: &super::Tick<'_>,
 ) -> Result<(Vec<Interval>, Vec<Prediction>), String> {
     let k = seeds(cal);
+    tick()?;
     let at_fit = objective::simulate(cal, values, k)?;
-    tick();
     let points: Vec<(usize, f64)> = cal
         .fit
         .iter()
@@ -159,9 +169,8 @@ pub fn intervals(
         .map(|&(i, v)| {
             let mut x = values.to_vec();
             x[i] = v;
-            let s = objective::simulate(cal, &x, k);
-            tick();
-            s
+            tick()?;
+            objective::simulate(cal, &x, k)
         })
         .collect::<Result<_, _>>()?;
     let mut plausible: Vec<&Sims> = vec![&at_fit];
@@ -183,6 +192,7 @@ pub fn intervals(
                 .iter()
                 .map(|(_, s)| objective::objective_over(cal, s, 0..k, Rig::File))
                 .collect();
+            let mut noise_floor = 0.0;
             let rise_at_truth: Vec<f64> = (0..k)
                 .map(|p| {
                     let pseudo = Rig::Pseudo(&at_fit, p);
@@ -194,10 +204,17 @@ pub fn intervals(
                         .collect();
                     let at_truth =
                         objective::objective_over(cal, &at_fit, (0..k).filter(|&q| q != p), pseudo);
+                    noise_floor += at_truth / k as f64;
                     at_truth - j.iter().copied().fold(f64::INFINITY, f64::min)
                 })
                 .collect();
-            let threshold = quantile(&rise_at_truth, LEVEL);
+            let at_fit_rig = objective::objective_over(cal, &at_fit, 0..k, Rig::File);
+            let misfit = if noise_floor > 0.0 {
+                (at_fit_rig / noise_floor).max(1.0)
+            } else {
+                1.0
+            };
+            let threshold = quantile(&rise_at_truth, LEVEL) * misfit;
             let min = rig.iter().copied().fold(f64::INFINITY, f64::min);
             let rise: Vec<f64> = rig.iter().map(|j| j - min).collect();
             let values: Vec<f64> = profile.iter().map(|(v, _)| *v).collect();
@@ -216,6 +233,7 @@ pub fn intervals(
                 hi,
                 width,
                 threshold,
+                misfit,
                 pinned: width < PINNED_WIDTH,
                 profile: values.into_iter().zip(rise).collect(),
             }

@@ -17,12 +17,12 @@ pub mod trajectory;
 pub use file::{Calibration, FitParam, Observed, Target, Trajectory};
 pub use interval::Interval;
 pub use objective::Evaluation;
-pub use optimise::Progress;
+pub use optimise::{Progress, STOPPED};
 
 use optimise::Problem;
 use rayon::prelude::*;
 use std::sync::Mutex;
-use std::sync::atomic::AtomicUsize;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// Fraction of a parameter's range by which the profile steps away from the best point.
 pub const PROFILE_STEP: f64 = 0.1;
@@ -85,6 +85,18 @@ pub fn calibrate(
     jobs: Option<usize>,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<Fit, String> {
+    calibrate_until(cal, seed, jobs, progress, None)
+}
+
+/// [`calibrate`] that ends early, with the error [`STOPPED`], once `stop` is raised (Ctrl-C):
+/// the evaluations in flight finish, no new one starts, and nothing is returned to write.
+pub fn calibrate_until(
+    cal: &Calibration,
+    seed: u64,
+    jobs: Option<usize>,
+    progress: &(dyn Fn(Progress) + Sync),
+    stop: Option<&AtomicBool>,
+) -> Result<Fit, String> {
     let pool = worker_pool(jobs)?;
     let planned = planned_evaluations(cal);
     let problem = Problem {
@@ -93,17 +105,24 @@ pub fn calibrate(
         planned,
         best: Mutex::new(f64::INFINITY),
         progress,
+        stop,
     };
     pool.install(|| {
         let (values, best, searched) = optimise::search(problem, seed)?;
         let done = AtomicUsize::new(searched);
+        // Counts the assessment's evaluations on the progress bar, and refuses to start one
+        // once a stop is asked for.
         let tick = || {
-            let evaluations = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            if stop.is_some_and(|s| s.load(Ordering::SeqCst)) {
+                return Err(STOPPED.to_string());
+            }
+            let evaluations = done.fetch_add(1, Ordering::Relaxed) + 1;
             progress(Progress {
                 evaluations,
                 planned,
                 best,
             });
+            Ok(())
         };
         assess_values(cal, values, Some(searched), seed, &tick)
     })
@@ -121,7 +140,7 @@ pub fn assess(cal: &Calibration, values: Vec<f64>, jobs: Option<usize>) -> Resul
         ));
     }
     let pool = worker_pool(jobs)?;
-    pool.install(|| assess_values(cal, values, None, 0, &|| {}))
+    pool.install(|| assess_values(cal, values, None, 0, &|| Ok(())))
 }
 
 /// The evaluations' pool: `jobs` threads, default one per core.
@@ -183,16 +202,19 @@ pub fn values_in(
         .collect())
 }
 
+/// Called before each evaluation of the assessment: counts it, or refuses it (a stop).
+pub type Tick<'a> = dyn Fn() -> Result<(), String> + Sync + 'a;
+
 /// The evaluation at `values` and the profile around it.
 fn assess_values(
     cal: &Calibration,
     values: Vec<f64>,
     searched: Option<usize>,
     seed: u64,
-    tick: &(dyn Fn() + Sync),
+    tick: &Tick<'_>,
 ) -> Result<Fit, String> {
+    tick()?;
     let best = objective::evaluate(cal, &values)?;
-    tick();
     let profile: Vec<(usize, f64)> = (0..cal.fit.len())
         .flat_map(|i| [(i, -PROFILE_STEP), (i, PROFILE_STEP)])
         .collect();
@@ -206,9 +228,8 @@ fn assess_values(
             }
             let mut x = values.clone();
             x[i] = v.clamp(f.min, f.max);
-            let j = objective::evaluate(cal, &x).map(|e| Some(e.objective));
-            tick();
-            j
+            tick()?;
+            objective::evaluate(cal, &x).map(|e| Some(e.objective))
         })
         .collect::<Result<_, String>>()?;
     let f0 = best.objective;

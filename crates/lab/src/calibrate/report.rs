@@ -104,6 +104,8 @@ pub struct Report {
     pub paper_figures: usize,
     /// The fitted plant as a scene fragment (TOML).
     pub plant_toml: String,
+    /// The file's candidate experiments ranked by `--suggest` (empty without it).
+    pub suggestions: Vec<super::suggest::Suggestion>,
 }
 
 fn json_of(v: Measured) -> serde_json::Value {
@@ -345,6 +347,7 @@ impl Report {
             },
             paper_figures: paper_figures_observed(cal),
             plant_toml,
+            suggestions: Vec::new(),
         })
     }
 
@@ -455,12 +458,12 @@ impl Report {
         );
         let _ = writeln!(
             s,
-            "| key | value | bounds | at | 90 % interval | width | threshold | pinned | rise | curvature | bounds from |\n|---|---|---|---|---|---|---|---|---|---|---|"
+            "| key | value | bounds | at | 90 % interval | width | threshold | misfit | pinned | rise | curvature | bounds from |\n|---|---|---|---|---|---|---|---|---|---|---|---|"
         );
         for p in &self.parameters {
             let _ = writeln!(
                 s,
-                "| `{}` | {:.5} | {} … {} | {:.0} % | {:.5} … {:.5} | {:.0} % | {:.4} | {} | {:.4} | {:.3} | {} |",
+                "| `{}` | {:.5} | {} … {} | {:.0} % | {:.5} … {:.5} | {:.0} % | {:.4} | {:.1} | {} | {:.4} | {:.3} | {} |",
                 p.key,
                 p.value,
                 p.min,
@@ -470,6 +473,7 @@ impl Report {
                 p.interval.hi,
                 p.interval.width * 100.0,
                 p.interval.threshold,
+                p.interval.misfit,
                 if p.sensitivity.pinned { "yes" } else { "no" },
                 p.sensitivity.rise,
                 p.sensitivity.curvature,
@@ -547,6 +551,19 @@ impl Report {
                     "| {} | {} | {:.4} | {:.4} |",
                     t.scene, t.csv, t.nmse[0], t.nmse[1]
                 );
+            }
+        }
+        if !self.suggestions.is_empty() {
+            let _ = writeln!(
+                s,
+                "\n## The next experiment\n\nThe widest interval is `{}`'s ({:.0} % of its \
+                 bounds). Each candidate's run, judged on pseudo-rigs at the fit, would leave it \
+                 this wide on its own (best first):\n\n| candidate | width after |\n|---|---|",
+                self.suggestions[0].parameter,
+                100.0 * self.suggestions[0].width_now
+            );
+            for c in &self.suggestions {
+                let _ = writeln!(s, "| `{}` | {:.0} % |", c.scene, 100.0 * c.width_after);
             }
         }
         if !self.claims.is_empty() {
