@@ -67,6 +67,26 @@ enum Command {
         /// the firmware's `pil` image, at $BALLPLATE_PIL_ELF or firmware/target/...).
         #[arg(long)]
         pil: bool,
+        /// Stream the run to a running Rerun viewer (`rerun`) at URL, by default
+        /// rerun+http://127.0.0.1:9876/proxy; with --rrd the file is written as well, with the
+        /// same data. No viewer listening is an error (exit 2) before the run.
+        #[arg(long, value_name = "URL", num_args = 0..=1,
+              default_missing_value = ballplate_record::live::DEFAULT_CONNECT_URL)]
+        connect: Option<String>,
+        /// Host the run for a browser: a gRPC server (--port) and the web viewer
+        /// (--web-viewer-port). After the run (and its files, --rrd with the same data) it
+        /// keeps serving until Ctrl-C, which ends it with exit 0.
+        #[arg(long, conflicts_with = "connect")]
+        serve: bool,
+        /// --serve: the gRPC port (viewers connect with `rerun --connect
+        /// rerun+http://HOST:PORT/proxy`).
+        #[arg(long, value_name = "PORT", requires = "serve",
+              default_value_t = ballplate_record::live::DEFAULT_GRPC_PORT)]
+        port: u16,
+        /// --serve: the web viewer's port (open http://HOST:PORT in a browser).
+        #[arg(long, value_name = "PORT", requires = "serve",
+              default_value_t = ballplate_record::live::DEFAULT_WEB_VIEWER_PORT)]
+        web_viewer_port: u16,
     },
     /// Run every paper figure scene and print Tables 3 and 4 side by side with the paper.
     Replay {
@@ -328,11 +348,24 @@ fn main() -> ExitCode {
             seed,
             json,
             pil,
+            connect,
+            serve,
+            port,
+            web_viewer_port,
         } => lab.overrides().and_then(|o| {
+            let live = match (connect, serve) {
+                (Some(url), _) => Some(ballplate_record::Live::Connect(url)),
+                (None, true) => Some(ballplate_record::Live::Serve {
+                    grpc_port: port,
+                    web_port: web_viewer_port,
+                }),
+                (None, false) => None,
+            };
             let outputs = run_cmd::Outputs {
                 rrd: rrd.as_deref(),
                 csv: csv.as_deref(),
                 physics_rate: rate == "physics",
+                live,
             };
             run_cmd::run(&scene, &o, &outputs, seed, json, pil)
         }),

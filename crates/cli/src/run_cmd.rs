@@ -1,10 +1,12 @@
 //! `ballplate run <scene.toml> [--set KEY=VALUE]... [--rrd FILE] [--csv FILE] [--seed N]
-//! [--rate control|physics] [--json] [--pil]` and `ballplate check <scene.toml> [--set KEY=VALUE]...`.
+//! [--rate control|physics] [--json] [--pil] [--connect [URL] | --serve [--port P]
+//! [--web-viewer-port P]]` and `ballplate check <scene.toml> [--set KEY=VALUE]...`.
 
 use crate::output::ready_file;
 use crate::{Failure, interrupt};
 use ballplate_lab::overrides::{Override, load_scene};
 use ballplate_lab::{Backend, End, RunOptions, RunResult, Scene};
+use ballplate_record::{Live, Watched};
 use serde_json::Value;
 use std::path::Path;
 
@@ -22,11 +24,13 @@ pub fn check(path: &Path, overrides: &[Override]) -> Result<(), Failure> {
     Ok(())
 }
 
-/// What `run` writes: the recording (at the control or the physics rate) and the table.
+/// What `run` writes: the recording (at the control or the physics rate) and the table, and
+/// the viewer it streams the recording to.
 pub struct Outputs<'a> {
     pub rrd: Option<&'a Path>,
     pub csv: Option<&'a Path>,
     pub physics_rate: bool,
+    pub live: Option<Live>,
 }
 
 pub fn run(
@@ -42,6 +46,10 @@ pub fn run(
     let files: Vec<&Path> = [outputs.rrd, outputs.csv].into_iter().flatten().collect();
     for f in &files {
         ready_file(f)?;
+    }
+    // So is a viewer that is not there, or a port already taken.
+    if let Some(live) = &outputs.live {
+        ballplate_record::live::probe(live).map_err(|e| Failure::input(e.message))?;
     }
     let options = RunOptions {
         physics_rate: outputs.physics_rate,
@@ -67,7 +75,16 @@ pub fn run(
         let at = format!("{:.2} s of {} s", result.duration_s, scene.duration_s);
         return Err(interrupted(path, Some(&at), &files));
     }
-    write_outputs(&scene, &result, outputs.rrd, outputs.csv)?;
+    let watched = match &outputs.live {
+        Some(live) => Some(
+            ballplate_record::write_run_files_live(&scene, &result, outputs.rrd, outputs.csv, live)
+                .map_err(record_failure)?,
+        ),
+        None => {
+            write_outputs(&scene, &result, outputs.rrd, outputs.csv)?;
+            None
+        }
+    };
     if json {
         println!(
             "{}",
@@ -76,7 +93,33 @@ pub fn run(
     } else {
         print_summary(&result);
     }
+    if let (Some(Live::Serve { .. }), Some(watched)) = (&outputs.live, watched) {
+        serve_until_stopped(&watched);
+    }
     Ok(())
+}
+
+/// Keeps the servers of `--serve` up until SIGINT or SIGTERM; the run and its files are
+/// complete by then, so the stop is the normal end (exit 0).
+fn serve_until_stopped(watched: &Watched) {
+    eprintln!(
+        "ballplate: serving the run: web viewer at {}, gRPC at {}; Ctrl-C to stop",
+        watched.web_page().unwrap_or("-"),
+        watched.grpc_url()
+    );
+    while !interrupt::requested() {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    eprintln!("ballplate: stopped serving");
+}
+
+/// A recording's failure as an exit code: a viewer's refusal is bad input (2), the rest 1.
+fn record_failure(e: ballplate_record::RecordError) -> Failure {
+    if e.is_input() {
+        Failure::input(e.to_string())
+    } else {
+        Failure::other(e.to_string())
+    }
 }
 
 /// The one line of a run stopped at `at` (simulated time), naming the files not written.

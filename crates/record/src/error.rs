@@ -1,6 +1,7 @@
 //! One error type for every file this crate writes or reads. Its message is one sentence that
 //! names the file the user asked for (not the temporary `.partial` beside it).
 
+use crate::live::LiveError;
 use std::fmt;
 use std::path::{Path, PathBuf};
 
@@ -28,6 +29,8 @@ pub enum RecordError {
         /// Why, in words.
         detail: String,
     },
+    /// The run could not be streamed to a viewer or served (`crate::live`).
+    Live(LiveError),
 }
 
 impl RecordError {
@@ -52,13 +55,19 @@ impl RecordError {
         }
     }
 
-    /// The file the error is about.
-    pub fn path(&self) -> &Path {
+    /// The file the error is about (`None` for a viewer's error).
+    pub fn path(&self) -> Option<&Path> {
         match self {
             Self::WriteRrd { path, .. }
             | Self::WriteCsv { path, .. }
-            | Self::ReadRrd { path, .. } => path,
+            | Self::ReadRrd { path, .. } => Some(path),
+            Self::Live(_) => None,
         }
+    }
+
+    /// True when the request is at fault, not the machine (`LiveError::input`): exit code 2.
+    pub fn is_input(&self) -> bool {
+        matches!(self, Self::Live(e) if e.input)
     }
 }
 
@@ -74,6 +83,7 @@ impl fmt::Display for RecordError {
             Self::ReadRrd { path, detail } => {
                 write!(f, "cannot read the recording {}: {detail}", path.display())
             }
+            Self::Live(e) => write!(f, "{e}"),
         }
     }
 }

@@ -76,17 +76,22 @@ struct Accumulator {
     static_texts: Vec<String>,
 }
 
+/// Every message of the recording at `path`, decoded.
+fn messages(path: &Path) -> Result<Vec<LogMsg>, RecordError> {
+    let err = |e: String| RecordError::read_rrd(path, e);
+    let file = File::open(path).map_err(|e| err(e.to_string()))?;
+    DecoderApp::decode_eager(BufReader::new(file))
+        .map_err(|e| err(format!("not a Rerun recording ({e})")))?
+        .map(|msg| msg.map_err(|e| err(format!("corrupt data ({e})"))))
+        .collect()
+}
+
 /// Decodes the recording at `path` and summarises it.
 pub fn read_rrd_summary(path: &Path) -> Result<RrdSummary, RecordError> {
     let err = |e: String| RecordError::read_rrd(path, e);
-    let file = File::open(path).map_err(|e| err(e.to_string()))?;
-    let decoder = DecoderApp::decode_eager(BufReader::new(file))
-        .map_err(|e| err(format!("not a Rerun recording ({e})")))?;
-
     let mut summary = RrdSummary::default();
     let mut acc: BTreeMap<String, Accumulator> = BTreeMap::new();
-    for msg in decoder {
-        let msg = msg.map_err(|e| err(format!("corrupt data ({e})")))?;
+    for msg in messages(path)? {
         match msg {
             LogMsg::SetStoreInfo(info) => {
                 let id = &info.info.store_id;
@@ -159,4 +164,87 @@ fn add_chunk(acc: &mut BTreeMap<String, Accumulator>, chunk: &Chunk) {
                 .any(|c| c.is_valid(i) && c.value_length(i) > 0)
         })
         .count();
+}
+
+/// All the data of a recording, cell by cell, in an order that does not depend on how Rerun
+/// chunked it: two recordings of the same run compare equal although their recording ids,
+/// row ids and chunk boundaries differ (a recording written beside a live stream and one
+/// written alone, say).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct RrdData {
+    /// Application id of the recording store.
+    pub application_id: Option<String>,
+    /// One line per logged cell, sorted: the store (`recording` or `blueprint`), the entity
+    /// path, the row's times (`timeline=value` on every timeline but the wall-clock `log_time`
+    /// and `log_tick`, or `static`), the component and its value. A component a row did not
+    /// log (a null cell of a chunk) is no cell, and neither is the recording's wall-clock
+    /// start time (`RecordingInfo:start_time`).
+    pub cells: Vec<String>,
+}
+
+/// Timelines whose values are wall-clock facts of the logging, not of the run.
+const WALL_CLOCK_TIMELINES: [&str; 2] = ["log_time", "log_tick"];
+
+/// Components that are wall-clock facts of the logging too: when the recording started.
+const WALL_CLOCK_COMPONENTS: [&str; 1] = ["RecordingInfo:start_time"];
+
+/// Decodes the recording at `path` and lists all of its data ([`RrdData`]).
+pub fn read_rrd_data(path: &Path) -> Result<RrdData, RecordError> {
+    let err = |e: String| RecordError::read_rrd(path, e);
+    let mut data = RrdData::default();
+    for msg in messages(path)? {
+        match msg {
+            LogMsg::SetStoreInfo(info) if !info.info.store_id.is_blueprint() => {
+                data.application_id = Some(info.info.store_id.application_id().to_string());
+            }
+            LogMsg::ArrowMsg(store_id, arrow_msg) => {
+                let chunk = Chunk::from_arrow_msg(&arrow_msg)
+                    .map_err(|e| err(format!("undecodable chunk ({e})")))?;
+                let store = if store_id.is_blueprint() {
+                    "blueprint"
+                } else {
+                    "recording"
+                };
+                add_cells(&mut data.cells, store, &chunk);
+            }
+            _ => {}
+        }
+    }
+    data.cells.sort();
+    Ok(data)
+}
+
+fn add_cells(cells: &mut Vec<String>, store: &str, chunk: &Chunk) {
+    let entity = chunk.entity_path().to_string();
+    let mut timelines: Vec<_> = chunk
+        .timelines()
+        .iter()
+        .filter(|(name, _)| !WALL_CLOCK_TIMELINES.contains(&name.as_str()))
+        .collect();
+    timelines.sort_by(|a, b| a.0.as_str().cmp(b.0.as_str()));
+    let mut columns: Vec<_> = chunk.components().values().collect();
+    columns.sort_by_key(|c| format!("{:?}", c.descriptor));
+    for row in 0..chunk.num_rows() {
+        let times = if chunk.is_static() {
+            "static".to_string()
+        } else {
+            let t: Vec<String> = timelines
+                .iter()
+                .map(|(name, col)| format!("{}={}", name.as_str(), col.times_raw()[row]))
+                .collect();
+            t.join(",")
+        };
+        // A null cell is a component the row did not log (chunks join rows of different
+        // components); an empty list is a logged "nothing here" and is kept.
+        for c in columns.iter().filter(|c| {
+            c.list_array.is_valid(row)
+                && !WALL_CLOCK_COMPONENTS.contains(&c.descriptor.component.as_str())
+        }) {
+            cells.push(format!(
+                "{store} {entity} [{times}] {:?} {:?}",
+                c.descriptor,
+                c.list_array.value(row)
+            ));
+        }
+    }
 }

@@ -21,7 +21,7 @@
 //! period. A missing value (NaN panel reading) becomes an empty row, which Rerun draws as a gap.
 //!
 //! The recording is built in memory and encoded by Rerun's own encoder, then written through
-//! `<path>.partial` and renamed. Rerun's file sink would encode on a background thread that only
+//! `<path>.partial` and renamed ([`stream_rrd`] sends the same recording to a viewer too). Rerun's file sink would encode on a background thread that only
 //! logs its errors; this way every failure reaches the caller and no half-written file is left.
 
 use std::path::Path;
@@ -39,6 +39,7 @@ use rerun::{
 
 use crate::RecordError;
 use crate::geometry::{RunMeta, plate_rotation};
+use crate::live::{Live, LiveError, Stream, Watched};
 use ballplate_lab::files::write_atomically;
 
 /// Application id of every ballplate recording; the viewer keys blueprints on it.
@@ -65,34 +66,87 @@ pub fn write_rrd_with_steps(
     rows: &[TraceRow],
     steps: &[StepSample],
 ) -> Result<(), RecordError> {
-    if let Some((i, r)) = rows.iter().enumerate().find(|(_, r)| !r.t.is_finite()) {
-        return Err(RecordError::write_rrd(
-            path,
-            format!("trace row {i} has the non-finite time {}", r.t),
-        ));
-    }
+    check_times(path, rows)?;
     let bytes = encode(meta, rows, steps).map_err(|e| RecordError::write_rrd(path, e))?;
     write_atomically(path, &bytes).map_err(|e| RecordError::write_rrd(path, e))
 }
 
-/// The recording's bytes, as Rerun encodes them.
-fn encode(meta: &RunMeta, rows: &[TraceRow], steps: &[StepSample]) -> Result<Vec<u8>, String> {
-    let (rec, storage) = RecordingStreamBuilder::new(APPLICATION_ID)
+/// Streams the run to the viewer of `live` and, when `path` is given, writes the same
+/// recording there as [`write_rrd_with_steps`] does (both sinks at once, `crate::live`).
+/// What comes back keeps a `--serve` server serving until it is dropped.
+pub fn stream_rrd(
+    path: Option<&Path>,
+    meta: &RunMeta,
+    rows: &[TraceRow],
+    steps: &[StepSample],
+    live: &Live,
+) -> Result<Watched, RecordError> {
+    let on_path = |e: String| match path {
+        Some(p) => RecordError::write_rrd(p, e),
+        None => RecordError::Live(LiveError {
+            input: false,
+            message: e,
+        }),
+    };
+    if let Some(p) = path {
+        check_times(p, rows)?;
+    }
+    let stream = Stream::open(builder(meta), live, path.is_some()).map_err(RecordError::Live)?;
+    log_all(&stream.rec, meta, rows, steps).map_err(on_path)?;
+    stream.flush().map_err(RecordError::Live)?;
+    if let (Some(p), Some(storage)) = (path, &stream.storage) {
+        let bytes = storage
+            .drain_as_bytes()
+            .map_err(|e| RecordError::write_rrd(p, format!("cannot encode the recording: {e}")))?;
+        write_atomically(p, &bytes).map_err(|e| RecordError::write_rrd(p, e))?;
+    }
+    Ok(stream.into_watched())
+}
+
+/// Refuses a trace with a time Rerun cannot place.
+fn check_times(path: &Path, rows: &[TraceRow]) -> Result<(), RecordError> {
+    match rows.iter().enumerate().find(|(_, r)| !r.t.is_finite()) {
+        Some((i, r)) => Err(RecordError::write_rrd(
+            path,
+            format!("trace row {i} has the non-finite time {}", r.t),
+        )),
+        None => Ok(()),
+    }
+}
+
+/// The recording's builder: its application id and name.
+fn builder(meta: &RunMeta) -> RecordingStreamBuilder {
+    RecordingStreamBuilder::new(APPLICATION_ID)
         // The caller asked for a file: the RERUN=off environment switch must not drop it.
         .enabled(true)
         .recording_name(format!("{} ({})", meta.scene_name, meta.controller))
+}
+
+/// The recording's bytes, as Rerun encodes them.
+fn encode(meta: &RunMeta, rows: &[TraceRow], steps: &[StepSample]) -> Result<Vec<u8>, String> {
+    let (rec, storage) = builder(meta)
         .memory()
         .map_err(|e| format!("cannot start the recording: {e}"))?;
-    crate::blueprint::send(&rec, meta, rows)
-        .map_err(|e| format!("cannot lay out the viewer: {e}"))?;
-    log_run(&rec, meta, rows)
-        .and_then(|()| crate::high_rate::log_steps(&rec, steps))
-        .map_err(|e| format!("cannot log the run: {e}"))?;
+    log_all(&rec, meta, rows, steps)?;
     rec.flush_blocking()
         .map_err(|e| format!("cannot flush the recording: {e}"))?;
     storage
         .drain_as_bytes()
         .map_err(|e| format!("cannot encode the recording: {e}"))
+}
+
+/// Logs the whole run into `rec`: the blueprint, the series and the physics steps.
+fn log_all(
+    rec: &RecordingStream,
+    meta: &RunMeta,
+    rows: &[TraceRow],
+    steps: &[StepSample],
+) -> Result<(), String> {
+    crate::blueprint::send(rec, meta, rows)
+        .map_err(|e| format!("cannot lay out the viewer: {e}"))?;
+    log_run(rec, meta, rows)
+        .and_then(|()| crate::high_rate::log_steps(rec, steps))
+        .map_err(|e| format!("cannot log the run: {e}"))
 }
 
 fn log_run(rec: &RecordingStream, meta: &RunMeta, rows: &[TraceRow]) -> RecordingStreamResult<()> {

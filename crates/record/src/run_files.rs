@@ -2,7 +2,8 @@
 //! them, for every shell (the command line, a user's own controller, the Python package).
 
 use crate::geometry::{Geometry, RunMeta};
-use crate::{RecordError, write_csv, write_rrd_with_steps};
+use crate::live::{Live, Watched};
+use crate::{RecordError, stream_rrd, write_csv, write_rrd_with_steps};
 use ballplate_lab::{RunResult, Scene};
 use std::path::Path;
 
@@ -44,4 +45,29 @@ pub fn write_run_files(
         write_csv(p, &result.trace)?;
     }
     Ok(())
+}
+
+/// [`write_run_files`] while the run's recording goes to the viewer of `live` as well (the
+/// recording file, when given, holds the same data as without `live`). The viewer is reached
+/// first, then the table is written; what comes back keeps a `--serve` server serving until it
+/// is dropped.
+pub fn write_run_files_live(
+    scene: &Scene,
+    result: &RunResult,
+    rrd: Option<&Path>,
+    csv: Option<&Path>,
+    live: &Live,
+) -> Result<Watched, RecordError> {
+    let meta = RunMeta::of_run(scene, result).map_err(|e| match rrd {
+        Some(p) => RecordError::write_rrd(p, e),
+        None => RecordError::Live(crate::LiveError {
+            input: false,
+            message: e,
+        }),
+    })?;
+    let watched = stream_rrd(rrd, &meta, &result.trace, &result.steps, live)?;
+    if let Some(p) = csv {
+        write_csv(p, &result.trace)?;
+    }
+    Ok(watched)
 }

@@ -232,7 +232,7 @@ fn writing_into_a_missing_directory_fails_naming_the_file() {
     let e = write_rrd(&rrd, &meta(), &rows()).unwrap_err();
     let msg = e.to_string();
     assert!(msg.contains(&rrd.display().to_string()), "{msg}");
-    assert_eq!(e.path(), rrd);
+    assert_eq!(e.path(), Some(rrd.as_path()));
     assert!(!msg.contains('\n'), "{msg}");
 
     let e = write_csv(&csv, &rows()).unwrap_err();
