@@ -100,7 +100,7 @@ enum Command {
         /// Parallel runs (default: the number of cores).
         #[arg(long)]
         jobs: Option<usize>,
-        /// Also draw each run as figNN_<name>.png beside its recording.
+        /// Also draw each run as `figNN_<name>.png` beside its recording.
         #[arg(long)]
         plots: bool,
         #[command(flatten)]

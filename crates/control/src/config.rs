@@ -12,8 +12,11 @@ pub const OUTPUT_ROWS_MAX: usize = 2 * N_MAX;
 /// State [x, ẋ, y, ẏ] in m and m/s, input [ϕ, θ] in rad, output [x, y] in m.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DiscreteModel {
+    /// The state matrix A (4×4).
     pub a: [[f32; 4]; 4],
+    /// The input matrix B (4×2).
     pub b: [[f32; 2]; 4],
+    /// The output matrix C (2×4).
     pub c: [[f32; 4]; 2],
     /// Sampling time T_s in s.
     pub ts: f32,
@@ -23,7 +26,9 @@ pub struct DiscreteModel {
 /// position = (count − count_at_centre) · metres_per_count, per axis.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PanelCalibration {
+    /// The count [x, y] the panel reads at its centre.
     pub count_at_centre: [f32; 2],
+    /// Metres per count [x, y] (the sign follows the axis).
     pub metres_per_count: [f32; 2],
     /// Largest count the ADC can return (4095 for 12 bits); anything above is no reading.
     pub full_scale_counts: f32,
@@ -32,13 +37,16 @@ pub struct PanelCalibration {
 /// Which averaging filter closes the sample chain (§4.1: mean, eq. 37, or median).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Averaging {
+    /// The mean of the period's accepted samples (eq. 37).
     Mean,
+    /// Their median.
     Median,
 }
 
 /// The panel sample filters of §4.1.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FilterConfig {
+    /// The filter that closes the chain.
     pub averaging: Averaging,
     /// A sample farther than this from the last accepted one (m) is a false reading and is
     /// dropped.
@@ -51,15 +59,20 @@ pub struct FilterConfig {
 /// Steady-state Kalman filter on the discrete model: predictor–corrector with gain L (4×2).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct KalmanConfig {
+    /// The steady-state gain L (4×2).
     pub l: [[f32; 2]; 4],
 }
 
 /// Limits of eq. 32-33 applied by the projection of eq. 36, per input, in rad.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Constraints {
+    /// Lowest servo-arm angle u.
     pub u_min: [f32; 2],
+    /// Highest servo-arm angle u.
     pub u_max: [f32; 2],
+    /// Largest step down per period, Δu (negative).
     pub du_min: [f32; 2],
+    /// Largest step up per period, Δu.
     pub du_max: [f32; 2],
 }
 
@@ -68,20 +81,25 @@ pub struct Constraints {
 /// `ti = f32::INFINITY` removes the integral part, `td = 0` the derivative part.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PidAxis {
+    /// The proportional gain K, degrees per millimetre.
     pub k: f32,
+    /// The integral time T_i, s.
     pub ti: f32,
+    /// The derivative time T_d, s.
     pub td: f32,
 }
 
 /// Two independent single-loop PID controllers (Fig. 6), x → ϕ and y → θ.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PidGains {
+    /// The x axis' (→ ϕ) and the y axis' (→ θ) controller.
     pub axes: [PidAxis; 2],
 }
 
 /// State feedback u = −K (x − x_sp), x_sp = [x_sp, 0, y_sp, 0].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StateFeedbackGains {
+    /// The gain K (2×4).
     pub k: [[f32; 4]; 2],
 }
 
@@ -90,8 +108,11 @@ pub struct StateFeedbackGains {
 /// with K_sp = K_nu Ĩ_y, K_x = K_nu C̃ Ã, K_v = K_nu C̃ V.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MpcReduced {
+    /// K_sp = K_nu Ĩ_y (2×2).
     pub k_sp: [[f32; 2]; 2],
+    /// K_x = K_nu C̃ Ã (2×4).
     pub k_x: [[f32; 4]; 2],
+    /// K_v = K_nu C̃ V (2×4).
     pub k_v: [[f32; 4]; 2],
 }
 
@@ -99,9 +120,13 @@ pub struct MpcReduced {
 /// Rows past `n` are unused.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MpcLiteral {
+    /// The prediction horizon N, at most [`N_MAX`].
     pub n: usize,
+    /// Ã, the stacked powers of A (4N×4).
     pub a_tilde: [[f32; 4]; STATE_ROWS_MAX],
+    /// V, the stacked sums of the powers of A (4N×4).
     pub v: [[f32; 4]; STATE_ROWS_MAX],
+    /// K_nu, the first move of the unconstrained solution (2×2N).
     pub k_nu: [[f32; OUTPUT_ROWS_MAX]; 2],
 }
 
@@ -111,7 +136,9 @@ pub struct MpcLiteral {
 #[allow(clippy::large_enum_variant)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum MpcLaw {
+    /// The gains collapsed for a constant set-point (the flown form).
     Reduced(MpcReduced),
+    /// The paper's online products.
     Literal(MpcLiteral),
 }
 
@@ -119,8 +146,11 @@ pub enum MpcLaw {
 #[allow(clippy::large_enum_variant)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ControllerGains {
+    /// Two single-loop PIDs (P, PI, PD, PID).
     Pid(PidGains),
+    /// State feedback on the Kalman estimate (the LQRs).
     StateFeedback(StateFeedbackGains),
+    /// The explicit MPC law (MPC1-3).
     Mpc(MpcLaw),
     /// No feedback: the tick leaves u where the caller sets it (open-loop experiments).
     OpenLoop,
@@ -130,9 +160,13 @@ pub enum ControllerGains {
 /// CCR = u · ticks_per_degree · 180/π + offset, truncated to an integer and clamped.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PwmScaling {
+    /// Timer ticks per degree of servo-arm angle.
     pub ticks_per_degree: f32,
+    /// The compare value [x, y] at a level arm.
     pub offset: [f32; 2],
+    /// Lowest compare value [x, y] written.
     pub min_ticks: [u16; 2],
+    /// Highest compare value [x, y] written.
     pub max_ticks: [u16; 2],
 }
 
@@ -160,13 +194,21 @@ impl Supervision {
 /// Everything the control loop needs. Plain data, `Copy`, no allocation.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LoopConfig {
+    /// The discrete model the estimator and the controller use.
     pub model: DiscreteModel,
+    /// ADC counts → metres.
     pub calibration: PanelCalibration,
+    /// The panel sample filters.
     pub filters: FilterConfig,
+    /// The Kalman gain.
     pub kalman: KalmanConfig,
+    /// The controller and its gains.
     pub controller: ControllerGains,
+    /// The limits of the projection.
     pub constraints: Constraints,
+    /// Servo-arm angles → timer compare values.
     pub pwm: PwmScaling,
+    /// The supervision rules.
     pub supervision: Supervision,
 }
 

@@ -18,6 +18,7 @@ pub struct Prediction {
     pub x: [f32; 4],
 }
 
+/// The steady-state Kalman filter on the discrete model: its estimate between ticks.
 #[derive(Clone, Copy, Debug)]
 pub struct Kalman {
     model: DiscreteModel,
@@ -26,6 +27,7 @@ pub struct Kalman {
 }
 
 impl Kalman {
+    /// No estimate yet: the first measured period starts it.
     pub fn new(model: DiscreteModel, config: KalmanConfig) -> Self {
         Self {
             model,

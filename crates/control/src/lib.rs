@@ -8,6 +8,8 @@
 //! `ballplate-design`.
 #![no_std]
 #![forbid(unsafe_code)]
+// Every public item says what it is (CI's clippy turns the warning into an error).
+#![warn(missing_docs)]
 
 #[cfg(test)]
 extern crate std;

@@ -53,8 +53,8 @@ pub struct KalmanDesign {
     pub noise: KalmanNoise,
 }
 
-/// Steady-state Kalman gain for x(k+1) = A x + B u + G w, y = C x + v, E[wwᵀ] = Q_N,
-/// E[vvᵀ] = R_N (python-control's `dlqe(A, G, C, QN, RN)`), by the dual Riccati equation:
+/// Steady-state Kalman gain for x(k+1) = A x + B u + G w, y = C x + v, E\[wwᵀ\] = Q_N,
+/// E\[vvᵀ\] = R_N (python-control's `dlqe(A, G, C, QN, RN)`), by the dual Riccati equation:
 /// P⁻ = dare(Aᵀ, Cᵀ, G Q_N Gᵀ, R_N), L = P⁻Cᵀ (C P⁻ Cᵀ + R_N)⁻¹.
 /// Returns (L, P⁻).
 pub fn dlqe(

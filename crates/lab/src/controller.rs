@@ -18,8 +18,11 @@ use ballplate_design::{
 /// What the runner needs to close the loop.
 #[derive(Clone, Debug)]
 pub struct ScenePlan {
+    /// The preset's loop, its gains designed for the scene's plant model.
     pub loop_config: LoopConfig,
+    /// The open-loop input schedule, for an open-loop controller.
     pub open_loop: Option<OpenLoopSchedule>,
+    /// The controller's name, as runs report it.
     pub controller_name: String,
 }
 

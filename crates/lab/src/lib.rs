@@ -1,6 +1,8 @@
 //! Closed-loop experiments: scenes, set-point schedules, the software-in-the-loop runner,
 //! the metrics that compare with the paper's Tables 3 and 4, sweeps and calibration.
 
+// Every public item says what it is (CI's clippy turns the warning into an error).
+#![warn(missing_docs)]
 // Loops over the two axes [x, y] index several arrays at once; indices read best there.
 #![allow(clippy::needless_range_loop)]
 pub mod calibrate;

@@ -32,8 +32,11 @@ use serde::Serialize;
 /// Tunables of the metric definitions.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MetricSettings {
+    /// Half-width of the settling band around the set-point, m.
     pub band_m: f64,
+    /// Shortest rest off the set-point that counts as a stall, s.
     pub stall_min_s: f64,
+    /// Speed below which the ball is at rest, m/s.
     pub rest_speed_mps: f64,
 }
 
@@ -50,28 +53,41 @@ impl Default for MetricSettings {
 /// A pair of per-axis values.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Xy<T> {
+    /// The x axis' value.
     pub x: T,
+    /// The y axis' value.
     pub y: T,
 }
 
 /// Average and maximum settling time of one axis, s.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Settling {
+    /// Mean over the axis' set-point changes that settle, s.
     pub avg: f64,
+    /// Longest of them, s.
     pub max: f64,
 }
 
+/// What a run is judged by (the definitions are at the top of this module).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Metrics {
+    /// Integral square error per axis (Table 3): Σ e² over the control samples, cm².
     pub ise: Xy<f64>,
+    /// Settling time per axis, `None` when a change never settles or there is none.
     pub settling_s: Xy<Option<Settling>>,
     /// Settling time of each change, per axis (`None` = never settles).
     pub settling_each_s: Xy<Vec<Option<f64>>>,
+    /// Largest excursion past a new set-point per axis, % of the step.
     pub overshoot_pct: Xy<f64>,
+    /// Intervals of at least `stall_min_s` with the ball at rest outside the band.
     pub stalls: u32,
+    /// Time spent stalled, s.
     pub stalled_s: f64,
+    /// Panel samples that read no touch.
     pub panel_dropouts: u64,
+    /// Panel samples the jump filter dropped.
     pub rejected_samples: u64,
+    /// Control effort per axis: Σ |Δu| of the servo-arm command, degrees.
     pub control_effort_deg: Xy<f64>,
     /// Mean |e| over the last 2 s before each change (and the end), mm: the steady-state
     /// error a P or PD controller leaves.

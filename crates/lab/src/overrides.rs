@@ -17,6 +17,7 @@ use std::path::Path;
 pub struct Override {
     /// Dotted key, as in the scene file's tables (`plant.servo.lag_s`).
     pub key: String,
+    /// The value, as the scene file would write it.
     pub value: toml::Value,
 }
 

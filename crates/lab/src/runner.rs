@@ -17,13 +17,16 @@ use std::sync::atomic::{AtomicBool, Ordering};
 /// How a run ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum End {
+    /// The run reached the scene's duration.
     Completed,
+    /// The plant ended it first (the ball left the plate, …).
     Plant(RunEnd),
     /// Stopped from outside ([`RunOptions::stop`]) before the scene's duration.
     Interrupted,
 }
 
 impl End {
+    /// The end's name as `run --json` prints it (`completed`, `ball_left_plate`, …).
     pub fn as_str(&self) -> &'static str {
         match self {
             End::Completed => "completed",
@@ -36,14 +39,23 @@ impl End {
 /// Everything a run produced.
 #[derive(Clone, Debug)]
 pub struct RunResult {
+    /// The scene's name.
     pub scene: String,
+    /// The controller's name (the preset, or a user's controller's own).
     pub controller: String,
+    /// The seed of every random draw of the run.
     pub seed: u64,
+    /// How the run ended.
     pub end: End,
+    /// Simulated time at the end, s.
     pub duration_s: f64,
+    /// One row per control period.
     pub trace: Vec<TraceRow>,
+    /// The paper's metrics of the trace, and the rest.
     pub metrics: Metrics,
+    /// Physics steps simulated.
     pub physics_steps: u64,
+    /// Wall-clock time of the run, s.
     pub wall_s: f64,
     /// Every physics step, when the run was asked to record at the physics rate (else empty).
     pub steps: Vec<StepSample>,
@@ -93,7 +105,10 @@ pub enum Backend<'a> {
     /// Software in the loop: the shared tick on the host.
     Sil,
     /// Processor in the loop: the shared tick in the firmware's `pil` image under QEMU.
-    Pil { elf: &'a Path },
+    Pil {
+        /// The firmware's `pil` image.
+        elf: &'a Path,
+    },
 }
 
 /// Runs a scene (software in the loop) with its own seed, or `seed` when given.

@@ -321,6 +321,7 @@ impl Default for MetricSpec {
 }
 
 impl MetricSpec {
+    /// The metric definitions' tunables in SI units.
     pub fn settings(&self) -> MetricSettings {
         MetricSettings {
             band_m: self.settling_band_mm * 1e-3,
@@ -432,7 +433,7 @@ impl Scene {
             .map_err(|m| SceneError(format!("{}: {m}", path.display())))
     }
 
-    /// The control period T_s [s]: the controller's own, or the design default (0.05 s).
+    /// The control period T_s in s: the controller's own, or the design default (0.05 s).
     pub fn control_period(&self) -> f64 {
         self.controller
             .ts_s

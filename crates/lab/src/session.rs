@@ -54,9 +54,9 @@ pub enum Command {
 pub struct Period<'a> {
     /// Period index k, from 0.
     pub k: usize,
-    /// Time of the tick, k · T_s [s].
+    /// Time of the tick, k · T_s, s.
     pub t: f64,
-    /// The set-point [x, y] [m] for this period.
+    /// The set-point [x, y] in m for this period.
     pub setpoint: [f64; 2],
     /// The last period's raw panel samples in ADC counts [x, y] (0.0 or NaN: no touch),
     /// after any panel fault; empty at k = 0, before the panel was read.
@@ -226,7 +226,7 @@ impl Twin {
         self.seed
     }
 
-    /// The control period T_s [s].
+    /// The control period T_s, s.
     pub fn control_period(&self) -> f64 {
         self.ts
     }

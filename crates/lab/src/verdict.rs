@@ -7,9 +7,11 @@ use crate::metrics::Metrics;
 /// One figure's verdict.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Verdict {
+    /// The figure's controller.
     pub controller: String,
     /// What the paper says.
     pub claim: &'static str,
+    /// Whether the twin's run bears the claim out.
     pub holds: bool,
     /// What the twin measured.
     pub measured: String,

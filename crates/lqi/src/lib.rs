@@ -18,6 +18,8 @@
 //! std) computes the gains by dlqr on the augmented model ([`design`]).
 #![no_std]
 #![forbid(unsafe_code)]
+// Every public item says what it is (CI's clippy turns the warning into an error).
+#![warn(missing_docs)]
 // Loops over the two axes [x, y] index several arrays at once; indices read best there.
 #![allow(clippy::needless_range_loop)]
 

@@ -8,6 +8,7 @@
 
 use crate::config::{Constraints, PidGains};
 
+/// The two PIDs' memory between ticks: the integrals.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct PidState {
     /// (1/T_i) ∫ e dt per axis, in mm.

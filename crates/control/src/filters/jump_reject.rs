@@ -9,7 +9,9 @@
 /// Outcome of offering one reading.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Verdict {
+    /// The reading is kept.
     Accepted,
+    /// The reading is dropped as a false one.
     Rejected,
 }
 
@@ -26,6 +28,8 @@ pub struct JumpReject {
 }
 
 impl JumpReject {
+    /// Drops samples farther than `threshold` from the last accepted one; accepts the
+    /// reading after `reacquire_after` drops in a row (0: never).
     pub fn new(threshold: f32, reacquire_after: u16) -> Self {
         Self {
             threshold,

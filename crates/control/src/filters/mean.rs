@@ -15,6 +15,7 @@ pub struct Mean {
 }
 
 impl Mean {
+    /// No samples yet.
     pub fn new() -> Self {
         // −0.0 is the additive identity of IEEE-754: the sum is exactly the samples' sum.
         Self { sum: -0.0, n: 0 }

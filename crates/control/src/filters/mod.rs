@@ -50,6 +50,7 @@ pub struct FilteredPosition {
 
 /// The closing average of the chain, fed one held value (ADC counts) per sample.
 pub trait Averager {
+    /// Adds one sample's count.
     fn push(&mut self, count: f32);
     /// The average of what was pushed, converted to metres by `metres` (monotone), `None` if
     /// nothing was pushed.
@@ -69,6 +70,7 @@ pub struct PanelFilter {
 }
 
 impl PanelFilter {
+    /// The filter chain of `config` on readings converted by `calibration`, nothing seen yet.
     pub fn new(config: FilterConfig, calibration: PanelCalibration) -> Self {
         let axis = |a: usize| {
             let threshold =

@@ -20,6 +20,7 @@ pub struct TouchWindow {
 }
 
 impl TouchWindow {
+    /// The window (0, `full_scale_counts`] of counts that are a touch.
     pub fn new(full_scale_counts: f32) -> Self {
         let limit = if full_scale_counts > f32::MAX {
             f32::MAX.to_bits()
@@ -31,6 +32,7 @@ impl TouchWindow {
         Self { limit }
     }
 
+    /// Whether `count` is a touch: above 0 and at most full scale (NaN is not).
     #[inline(always)]
     pub fn contains(&self, count: f32) -> bool {
         count.to_bits().wrapping_sub(1) < self.limit

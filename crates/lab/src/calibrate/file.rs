@@ -137,9 +137,13 @@ fn one() -> f64 {
 /// One fitted parameter: a plant key and its physical bounds.
 #[derive(Clone, Debug)]
 pub struct FitParam {
+    /// The dotted plant key (`plant.servo.lag_s`).
     pub key: String,
+    /// Lower bound of the search.
     pub min: f64,
+    /// Upper bound of the search.
     pub max: f64,
+    /// Where the bounds come from, in words.
     pub source: String,
 }
 
@@ -152,6 +156,7 @@ impl FitParam {
         }
     }
 
+    /// The width of the bounds, max − min.
     pub fn range(&self) -> f64 {
         self.max - self.min
     }
@@ -160,7 +165,9 @@ impl FitParam {
 /// What was observed: a number or a flag.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Observed {
+    /// A measured value (an ISE, a settling time).
     Number(f64),
+    /// A yes or no (settled, the ball kept).
     Flag(bool),
 }
 
@@ -169,7 +176,9 @@ pub enum Observed {
 pub struct Target {
     /// Index into [`Calibration::scenes`].
     pub scene: usize,
+    /// What was measured.
     pub metric: Metric,
+    /// What the rig showed.
     pub observed: Observed,
     /// 0 = held out: measured and reported, not part of the objective.
     pub weight: f64,
@@ -178,9 +187,13 @@ pub struct Target {
 /// A recorded run the twin should reproduce sample by sample.
 #[derive(Clone, Debug)]
 pub struct Trajectory {
+    /// Index into [`Calibration::scenes`].
     pub scene: usize,
+    /// The recorded run's CSV.
     pub csv: PathBuf,
+    /// Its samples.
     pub recorded: Recorded,
+    /// Weight of its cost in the objective (0 = held out).
     pub weight: f64,
     /// Panel-noise seed of the simulated run (the scene's own when unset).
     pub seed: Option<u64>,
@@ -190,7 +203,9 @@ pub struct Trajectory {
 /// evaluation).
 #[derive(Clone, Debug)]
 pub struct SceneSource {
+    /// The scene file.
     pub path: PathBuf,
+    /// Its text.
     pub text: String,
     /// The scene as the file says, without the fit (for names and defaults).
     pub scene: Scene,
@@ -199,13 +214,21 @@ pub struct SceneSource {
 /// A loaded, checked calibration.
 #[derive(Clone, Debug)]
 pub struct Calibration {
+    /// The calibration file.
     pub path: PathBuf,
+    /// What it fits, in words.
     pub description: String,
+    /// Particles of the swarm.
     pub particles: usize,
+    /// Iterations of the swarm.
     pub iterations: u64,
+    /// The plant keys fitted, with their bounds.
     pub fit: Vec<FitParam>,
+    /// The scenes the observations refer to.
     pub scenes: Vec<SceneSource>,
+    /// The metrics the rig showed.
     pub targets: Vec<Target>,
+    /// The recorded runs to reproduce.
     pub trajectories: Vec<Trajectory>,
     /// Applied to every scene before the fit (`--plant`, `--set`).
     pub base: Vec<Override>,

@@ -44,6 +44,7 @@ pub enum Metric {
 pub enum Measured {
     /// `None`: the run cannot give it (never settles).
     Number(Option<f64>),
+    /// A flag's value.
     Flag(bool),
 }
 
@@ -52,6 +53,7 @@ settling_max.y, overshoot_pct.x, overshoot_pct.y, steady_error_mm.x, steady_erro
 stalls, settles, settles.x, settles.y, completed";
 
 impl Metric {
+    /// The metric a calibration file names (`ise.x`, `settles`, …), or why there is none.
     pub fn parse(name: &str) -> Result<Metric, String> {
         let axis = |a: &str| match a {
             "x" => Some(0),
@@ -78,6 +80,7 @@ impl Metric {
         m.ok_or_else(|| format!("metric {name:?} is not one of {NAMES}"))
     }
 
+    /// The name [`Metric::parse`] reads.
     pub fn name(&self) -> String {
         let ax = |a: &usize| if *a == 0 { "x" } else { "y" };
         match self {
@@ -94,6 +97,7 @@ impl Metric {
         }
     }
 
+    /// A yes-or-no metric (`settles`, `completed`), not a number.
     pub fn is_flag(&self) -> bool {
         matches!(
             self,
@@ -112,6 +116,7 @@ impl Metric {
         }
     }
 
+    /// The metric's value on a run's metrics.
     pub fn measure(&self, m: &Metrics) -> Measured {
         let xy = |a: usize, x: f64, y: f64| if a == 0 { x } else { y };
         let settling = |a: usize| {

@@ -1,7 +1,7 @@
-//! Calibration: fit one plant to what a rig showed. A calibration file ([`file`]) names plant
+//! Calibration: fit one plant to what a rig showed. A calibration file ([`mod@file`]) names plant
 //! keys with physical bounds and the observations — metric targets ([`metric`]) and recorded
 //! trajectories ([`trajectory`]); the objective ([`objective`]) runs every scene on the same
-//! plant; a particle swarm ([`optimise`]) searches the bounds; a profile around the best
+//! plant; a particle swarm (`optimise`) searches the bounds; a profile around the best
 //! point shows which parameters the data pins down ([`Sensitivity`]); [`report`] writes the
 //! fitted plant as a scene fragment and the report.
 
@@ -28,9 +28,11 @@ pub const PROFILE_STEP: f64 = 0.1;
 /// of its range (one side only at a bound).
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Sensitivity {
+    /// The plant key profiled.
     pub key: String,
     /// Objective at best − step and best + step (`None` beyond a bound).
     pub minus: Option<f64>,
+    /// See `minus`.
     pub plus: Option<f64>,
     /// The smaller rise of the objective over the sides profiled.
     pub rise: f64,
@@ -52,12 +54,15 @@ impl Sensitivity {
 pub struct Fit {
     /// Fitted values, in the order of the file's `[[fit]]`.
     pub values: Vec<f64>,
+    /// The objective there.
     pub objective: f64,
     /// Objective evaluations of the search and the profile.
     pub evaluations: usize,
     /// The evaluation at the fitted values.
     pub best: Evaluation,
+    /// How the objective changes around the fit, per parameter.
     pub sensitivity: Vec<Sensitivity>,
+    /// The seed of the swarm.
     pub seed: u64,
     /// The values came from a search (false: given, [`assess`]).
     pub searched: bool,

@@ -16,21 +16,28 @@ use crate::runner;
 /// One scene's run inside an evaluation.
 #[derive(Clone, Debug)]
 pub struct SceneRun {
+    /// Index into [`Calibration::scenes`].
     pub scene: usize,
+    /// The seed it ran with (`None`: the scene's own).
     pub seed: Option<u64>,
+    /// The controller's name.
     pub controller: String,
+    /// What the run measured.
     pub metrics: Metrics,
+    /// How the run ended (`End::as_str`).
     pub end: String,
 }
 
 /// Everything one evaluation measured.
 #[derive(Clone, Debug)]
 pub struct Evaluation {
+    /// The weighted sum of the costs, the number the search minimises.
     pub objective: f64,
     /// Per target: measured value and cost.
     pub targets: Vec<(Measured, f64)>,
     /// Per trajectory: NMSE [x, y] and cost.
     pub trajectories: Vec<([f64; 2], f64)>,
+    /// The runs the evaluation made.
     pub runs: Vec<SceneRun>,
 }
 

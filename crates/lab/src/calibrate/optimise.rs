@@ -15,8 +15,11 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 /// How far the search has come.
 #[derive(Clone, Copy, Debug)]
 pub struct Progress {
+    /// Objective evaluations done.
     pub evaluations: usize,
+    /// Evaluations the search plans in all.
     pub planned: usize,
+    /// The best objective so far.
     pub best: f64,
 }
 

@@ -16,60 +16,89 @@ use std::fmt::Write as _;
 /// One fitted parameter in the report.
 #[derive(Clone, Debug, Serialize)]
 pub struct FittedParam {
+    /// The plant key.
     pub key: String,
+    /// Its fitted value.
     pub value: f64,
+    /// Lower bound of the search.
     pub min: f64,
+    /// Upper bound of the search.
     pub max: f64,
+    /// Where the bounds come from.
     pub source: String,
     /// Where the value sits in its bounds (0 = min, 1 = max).
     pub position: f64,
+    /// How the objective changes around the value.
     pub sensitivity: Sensitivity,
 }
 
 /// One observation, measured.
 #[derive(Clone, Debug, Serialize)]
 pub struct TargetRow {
+    /// The scene's name.
     pub scene: String,
+    /// Its controller.
     pub controller: String,
+    /// The metric's name.
     pub metric: String,
     /// A number, `true`/`false`, or `null` when the run cannot give it.
     pub observed: serde_json::Value,
+    /// What the twin measured at the fit, the same way.
     pub measured: serde_json::Value,
+    /// The observation's cost at the fit.
     pub cost: f64,
+    /// Its weight in the objective.
     pub weight: f64,
+    /// Weight 0: measured and reported, not fitted to.
     pub held_out: bool,
 }
 
 /// One trajectory, measured.
 #[derive(Clone, Debug, Serialize)]
 pub struct TrajectoryRow {
+    /// The scene's name.
     pub scene: String,
+    /// The recorded run's CSV.
     pub csv: String,
+    /// Normalised mean square error [x, y] of the filtered position against it.
     pub nmse: [f64; 2],
+    /// The trajectory's cost at the fit.
     pub cost: f64,
+    /// Its weight in the objective.
     pub weight: f64,
 }
 
 /// How many flags agree, of how many.
 #[derive(Clone, Copy, Debug, Default, Serialize)]
 pub struct Count {
+    /// Flags the twin gets right.
     pub right: usize,
+    /// Flags observed.
     pub of: usize,
 }
 
 /// The whole report.
 #[derive(Clone, Debug, Serialize)]
 pub struct Report {
+    /// The calibration file.
     pub calibration: String,
+    /// What it fits, in words.
     pub description: String,
+    /// The seed of the swarm.
     pub seed: u64,
     /// The values came from the search (false: re-measured at given values, no search).
     pub searched: bool,
+    /// Objective evaluations of the search and the profile.
     pub evaluations: usize,
+    /// The objective at the fit.
     pub objective: f64,
+    /// The fitted values by key.
     pub fitted: BTreeMap<String, f64>,
+    /// Each fitted parameter with its bounds and sensitivity.
     pub parameters: Vec<FittedParam>,
+    /// Each observation, measured at the fit.
     pub targets: Vec<TargetRow>,
+    /// Each recorded trajectory, measured at the fit.
     pub trajectories: Vec<TrajectoryRow>,
     /// Spearman's ρ between observed and measured ISE sums, over the scenes with both ISE
     /// targets (`None` with fewer than three such scenes).
@@ -182,6 +211,7 @@ fn insert(table: &mut toml::Table, key: &str, value: toml::Value) {
 }
 
 impl Report {
+    /// The report of `fit` on `cal`.
     pub fn new(cal: &Calibration, fit: &Fit) -> Result<Report, String> {
         let name = |i: usize| cal.scenes[i].scene.name.clone();
         let controller = |i: usize| {

@@ -15,6 +15,7 @@ use std::path::Path;
 /// The columns a recorded trajectory needs, read off one CSV.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Recorded {
+    /// Time of each row, s.
     pub t: Vec<f64>,
     /// Set-point [x, y], m (NaN where the log leaves it empty).
     pub setpoint: Vec<[f64; 2]>,
@@ -126,7 +127,7 @@ impl Recorded {
     }
 
     /// Normalised mean squared error of the twin's filtered positions against the recording,
-    /// per axis (see the module text); `half_plate` [m] is the error of a period the twin did
+    /// per axis (see the module text); `half_plate` (m) is the error of a period the twin did
     /// not reach.
     pub fn nmse(&self, trace: &[TraceRow], half_plate: [f64; 2]) -> [f64; 2] {
         let mut out = [0.0; 2];

@@ -49,6 +49,7 @@ pub enum FaultKind {
 }
 
 impl FaultKind {
+    /// Every kind, in the order of their bits in a [`FaultSet`].
     pub const ALL: [FaultKind; 14] = [
         FaultKind::PanelDeadAxis,
         FaultKind::PanelNanStorm,
@@ -86,6 +87,7 @@ impl FaultKind {
         }
     }
 
+    /// The kind a scene names `name`, `None` for no kind.
     pub fn from_name(name: &str) -> Option<FaultKind> {
         FaultKind::ALL.into_iter().find(|k| k.name() == name)
     }
@@ -105,14 +107,17 @@ impl FaultKind {
 pub struct FaultSet(u16);
 
 impl FaultSet {
+    /// Adds `kind`.
     pub fn insert(&mut self, kind: FaultKind) {
         self.0 |= kind.bit();
     }
 
+    /// Whether `kind` acts.
     pub fn contains(&self, kind: FaultKind) -> bool {
         self.0 & kind.bit() != 0
     }
 
+    /// No fault acts.
     pub fn is_empty(&self) -> bool {
         self.0 == 0
     }

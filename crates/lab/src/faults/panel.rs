@@ -17,6 +17,7 @@ pub struct PanelFaultState {
 }
 
 impl PanelFaultState {
+    /// No reading frozen yet; the random draws (which samples, which side) from `rng`.
     pub fn new(rng: Xoshiro256PlusPlus) -> Self {
         Self { rng, frozen: None }
     }

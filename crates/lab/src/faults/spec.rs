@@ -72,17 +72,29 @@ pub type Axes = [bool; 2];
 /// A checked fault, with every parameter resolved.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Fault {
+    /// What fails.
     pub kind: FaultKind,
+    /// Start within the run, s.
     pub t_s: f64,
+    /// How long it lasts, s (0 for the instant kinds).
     pub duration_s: f64,
+    /// The axes it strikes [x, y].
     pub axes: Axes,
+    /// Share of the samples struck, in (0, 1].
     pub fraction: f64,
+    /// `panel_jumps`: how far off the ball a false reading lands, m.
     pub size_m: f64,
+    /// `panel_drift`: the offset's growth rate, m/s.
     pub rate_m_s: f64,
+    /// `servo_slowed`: the rated speed's multiplier.
     pub factor: f64,
+    /// `servo_deadband`: dead band added to the servo's own, µs.
     pub deadband_us: f64,
+    /// `ball_push`: the impulse [x, y] in the plate frame, N·s.
     pub impulse_ns: [f64; 2],
+    /// `ball_lift`: height of the ball's lowest point above the plate, m.
     pub height_m: f64,
+    /// `controller_overrun`: control periods the tick's output arrives late.
     pub periods: u32,
 }
 

@@ -19,6 +19,7 @@ use std::sync::Mutex;
 /// One finished point: what the table and `--json` show of it.
 #[derive(Clone, Debug, PartialEq, Eq, Deserialize, Serialize)]
 pub struct Entry {
+    /// The point's position in the whole grid ([`super::SweepPoint::index`]).
     pub index: usize,
     /// How the run ended (`completed`, a plant end, or `error`).
     pub end: String,

@@ -18,6 +18,7 @@ pub struct Manifest {
     pub sweep: String,
     /// This table holds the points whose index is `shard_index` modulo `shard_count`.
     pub shard_index: usize,
+    /// Shards the grid was split into (1: not sharded).
     pub shard_count: usize,
     /// Points in the whole grid.
     pub points: usize,

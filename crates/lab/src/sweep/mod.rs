@@ -63,7 +63,9 @@ pub struct SweepPoint {
     pub index: usize,
     /// The grid values, as `key = value` pairs.
     pub values: Vec<(String, String)>,
+    /// The seed of the point's run.
     pub seed: u64,
+    /// The scene with the point's values applied, validated.
     pub scene: Scene,
 }
 
