@@ -22,23 +22,23 @@
 /// with the plate began.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Approach {
-    /// Gap between the ball's lowest point and the plate \[m\] (negative: already below it).
+    /// Gap between the ball's lowest point and the plate [m] (negative: already below it).
     pub gap: f64,
-    /// Normal velocity relative to the plate \[m/s\] (negative: approaching), the true one at
+    /// Normal velocity relative to the plate [m/s] (negative: approaching), the true one at
     /// the step start, not Rapier's stored velocity.
     pub normal_speed: f64,
-    /// Gravity's pull towards the plate, −g·n \[m/s²\] (g on a level plate).
+    /// Gravity's pull towards the plate, −g·n [m/s²] (g on a level plate).
     pub gravity: f64,
-    /// Step \[s\].
+    /// Step [s].
     pub dt: f64,
 }
 
 /// The ball's motion along the plate normal at the end of the step.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Motion {
-    /// Gap above the plate \[m\].
+    /// Gap above the plate [m].
     pub gap: f64,
-    /// Normal velocity relative to the plate \[m/s\], the true one at the step's end.
+    /// Normal velocity relative to the plate [m/s], the true one at the step's end.
     pub normal_speed: f64,
 }
 
@@ -52,7 +52,7 @@ pub enum Landing {
     Bounce {
         /// The motion at the step's end.
         after: Motion,
-        /// The impact's normal impulse per unit mass, (1 + e)·v* \[m/s\].
+        /// The impact's normal impulse per unit mass, (1 + e)·v* [m/s].
         delta_v: f64,
     },
 }

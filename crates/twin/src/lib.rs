@@ -6,6 +6,9 @@
 //! truth for recording. One concept per module:
 //! [`params`], [`per_axis`], [`linkage`], [`servo`], [`pwm`], [`panel`], [`rolling_resistance`], [`scene`],
 //! [`impact`], [`plant`], [`outcome`], [`step_log`].
+// The doc comments double as the scene reference and the JSON Schema text, where `[m]`, `[s]`
+// and `[rad]` are units, not links.
+#![allow(rustdoc::broken_intra_doc_links)]
 
 pub mod impact;
 pub mod linkage;

@@ -15,7 +15,7 @@
 use crate::params::LinkageParams;
 use rapier3d::math::glamx::{DQuat, DVec3};
 
-/// Plate tilts [Φ, Θ] \[rad\] for servo arm angles [ϕ, θ] \[rad\] (eq. 11-12).
+/// Plate tilts [Φ, Θ] [rad] for servo arm angles [ϕ, θ] [rad] (eq. 11-12).
 pub fn plate_tilt(linkage: &LinkageParams, servo: [f64; 2]) -> [f64; 2] {
     let sx = (linkage.arm_m / linkage.rod_x_m * servo[0].sin()).clamp(-1.0, 1.0);
     let sy = (linkage.arm_m / linkage.rod_y_m * servo[1].sin()).clamp(-1.0, 1.0);

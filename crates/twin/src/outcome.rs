@@ -40,7 +40,7 @@ pub struct PeriodReport {
     pub dropouts: u32,
     /// Samples reported at a wrong location.
     pub displaced: u32,
-    /// Mean normal force on the panel over the period's steps \[N\].
+    /// Mean normal force on the panel over the period's steps [N].
     pub mean_normal_force: f64,
     /// Steps in which Rapier had the ball touching the plate.
     pub contact_steps: u32,
@@ -49,21 +49,21 @@ pub struct PeriodReport {
 /// Ground truth at the current time, for recording and tests (SI units).
 #[derive(Clone, Debug, Default, PartialEq, Deserialize, Serialize)]
 pub struct Truth {
-    /// Time \[s\].
+    /// Time [s].
     pub t: f64,
-    /// Ball centre in the plate frame \[m\]: origin at the panel centre, x along the 322 mm side.
+    /// Ball centre in the plate frame [m]: origin at the panel centre, x along the 322 mm side.
     pub ball_plate_pos: [f64; 2],
-    /// Ball velocity relative to the plate, in the plate frame \[m/s\].
+    /// Ball velocity relative to the plate, in the plate frame [m/s].
     pub ball_plate_vel: [f64; 2],
-    /// Ball centre in the world \[m\] (z up, origin at the cross-joint centre).
+    /// Ball centre in the world [m] (z up, origin at the cross-joint centre).
     pub ball_world: [f64; 3],
     /// Ball orientation, quaternion [x, y, z, w].
     pub ball_rotation: [f64; 4],
-    /// Plate tilts [Φ, Θ] \[rad\].
+    /// Plate tilts [Φ, Θ] [rad].
     pub plate_tilt: [f64; 2],
-    /// Servo arm angles [ϕ, θ] \[rad\].
+    /// Servo arm angles [ϕ, θ] [rad].
     pub servo_angle: [f64; 2],
-    /// Normal force on the panel over the last step \[N\].
+    /// Normal force on the panel over the last step [N].
     pub normal_force: f64,
     /// Whether the ball touched the plate in the last step.
     pub contact: bool,

@@ -41,13 +41,13 @@ pub enum ReadingKind {
 /// Contact state the panel sees during one sample.
 #[derive(Clone, Copy, Debug)]
 pub struct PanelInput {
-    /// Contact point in the plate frame \[m\], origin at the panel centre.
+    /// Contact point in the plate frame [m], origin at the panel centre.
     pub position: [f64; 2],
     /// Whether Rapier has the ball touching the plate.
     pub contact: bool,
-    /// Normal force on the panel \[N\].
+    /// Normal force on the panel [N].
     pub normal_force: f64,
-    /// Ball speed over the panel \[m/s\].
+    /// Ball speed over the panel [m/s].
     pub speed: f64,
 }
 
@@ -61,7 +61,7 @@ pub struct Panel {
 }
 
 impl Panel {
-    /// A panel of `size` \[m\] = [width along x, height along y], seeded.
+    /// A panel of `size` [m] = [width along x, height along y], seeded.
     pub fn new(params: &PanelParams, size: [f64; 2], seed: u64) -> Self {
         Self {
             params: params.clone(),
@@ -79,7 +79,7 @@ impl Panel {
         ]
     }
 
-    /// Plate-frame position \[m\] of a count pair (inverse of [`Panel::counts_of`]).
+    /// Plate-frame position [m] of a count pair (inverse of [`Panel::counts_of`]).
     pub fn position_of(&self, counts: [f64; 2]) -> [f64; 2] {
         [
             (counts[0] - 0.5 * self.full) / self.full * self.size[0],

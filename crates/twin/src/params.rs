@@ -33,7 +33,7 @@ pub struct PlantParams {
 #[derive(Clone, Debug, PartialEq, Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct BallParams {
-    /// Mass \[kg\]. Default 0.1: the paper (§4.1) needs at least 70 g for the panel and speaks of
+    /// Mass [kg]. Default 0.1: the paper (§4.1) needs at least 70 g for the panel and speaks of
     /// balls of 100 g or more.
     #[schemars(extend("x-unit" = "kg", "exclusiveMinimum" = 0))]
     pub mass_kg: f64,
@@ -68,7 +68,7 @@ pub struct BallParams {
     #[serde(skip_serializing_if = "Option::is_none")]
     #[schemars(extend("x-unit" = "1", "minimum" = 0))]
     pub static_rolling_resistance: Option<f64>,
-    /// Half-width δ of the dent a resting ball presses into the panel's film \[m\]: a ball at
+    /// Half-width δ of the dent a resting ball presses into the panel's film [m]: a ball at
     /// rest stays stuck while its contact point stays within δ of where it came to rest (the
     /// plate turning under it, a servo step, rolls it a few µm inside the dent), and breaks away
     /// once it has rolled out (or the static load exceeds μ_s N r). Default 1.5e-4: the Hertz
@@ -111,7 +111,7 @@ impl BallParams {
             .unwrap_or(self.rolling_resistance)
     }
 
-    /// Radius of a solid sphere of this mass and density \[m\].
+    /// Radius of a solid sphere of this mass and density [m].
     pub fn radius_m(&self) -> f64 {
         (3.0 * self.mass_kg / (4.0 * std::f64::consts::PI * self.density_kg_m3)).cbrt()
     }
@@ -121,17 +121,17 @@ impl BallParams {
 #[derive(Clone, Debug, PartialEq, Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct PlateParams {
-    /// Extent along the plate's x axis \[m\]. Default 0.322 (§4.1: panel width 322 mm).
+    /// Extent along the plate's x axis [m]. Default 0.322 (§4.1: panel width 322 mm).
     #[schemars(extend("x-unit" = "m", "exclusiveMinimum" = 0))]
     pub width_m: f64,
-    /// Extent along the plate's y axis \[m\]. Default 0.247 (§4.1: panel height 247 mm).
+    /// Extent along the plate's y axis [m]. Default 0.247 (§4.1: panel height 247 mm).
     #[schemars(extend("x-unit" = "m", "exclusiveMinimum" = 0))]
     pub height_m: f64,
-    /// Thickness of the collision box \[m\]. Default 0.004: chosen, a 3 mm glass substrate plus
+    /// Thickness of the collision box [m]. Default 0.004: chosen, a 3 mm glass substrate plus
     /// film; only its top face matters (it sits at the cross-joint centre).
     #[schemars(extend("x-unit" = "m", "exclusiveMinimum" = 0))]
     pub thickness_m: f64,
-    /// Tilt [Φ₀, Θ₀] of the rig itself \[rad\]: the plate's slope when the servos sit at their
+    /// Tilt [Φ₀, Θ₀] of the rig itself [rad]: the plate's slope when the servos sit at their
     /// neutral pulses (a table that is not level, servo horns trimmed to 1 µs, a cross joint
     /// with play). Modelled as gravity turned by the same cross-joint rotation.
     #[schemars(extend("x-unit" = "rad"), inner(range(min = -0.1, max = 0.1)))]
@@ -153,13 +153,13 @@ impl Default for PlateParams {
 #[derive(Clone, Debug, PartialEq, Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct LinkageParams {
-    /// Servo arm length d \[m\]. Default 0.024 (§2, below eq. 12).
+    /// Servo arm length d [m]. Default 0.024 (§2, below eq. 12).
     #[schemars(extend("x-unit" = "m", "exclusiveMinimum" = 0))]
     pub arm_m: f64,
-    /// Rod attachment distance from the cross joint on the x axis L_x \[m\]. Default 0.165 (§2).
+    /// Rod attachment distance from the cross joint on the x axis L_x [m]. Default 0.165 (§2).
     #[schemars(extend("x-unit" = "m", "exclusiveMinimum" = 0))]
     pub rod_x_m: f64,
-    /// Rod attachment distance from the cross joint on the y axis L_y \[m\]. Default 0.135 (§2).
+    /// Rod attachment distance from the cross joint on the y axis L_y [m]. Default 0.135 (§2).
     #[schemars(extend("x-unit" = "m", "exclusiveMinimum" = 0))]
     pub rod_y_m: f64,
 }
@@ -181,7 +181,7 @@ impl Default for LinkageParams {
 #[derive(Clone, Debug, PartialEq, Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct ServoParams {
-    /// Pulse width that puts the arm at ϕ = 0 (level plate) \[µs\]. Default [1150, 1100]: the
+    /// Pulse width that puts the arm at ϕ = 0 (level plate) [µs]. Default [1150, 1100]: the
     /// firmware's offsets (Listing 1), so u = 0 is a level plate.
     #[schemars(extend("x-unit" = "µs"))]
     pub neutral_us: [f64; 2],
@@ -189,29 +189,29 @@ pub struct ServoParams {
     /// (Listing 1: u·10·180/π).
     #[schemars(extend("x-unit" = "µs/°", "exclusiveMinimum" = 0))]
     pub us_per_degree: f64,
-    /// Mechanical travel limits of the arm about its neutral \[rad\]. Default ±30°: the servo's
+    /// Mechanical travel limits of the arm about its neutral [rad]. Default ±30°: the servo's
     /// 60° rotational range (§4.1), centred on the level-plate position.
     #[schemars(extend("x-unit" = "rad", "minimum" = -FRAC_PI_2, "maximum" = FRAC_PI_2))]
     pub travel_min_rad: f64,
-    /// Upper travel limit \[rad\]. Default +30° (see `travel_min_rad`).
+    /// Upper travel limit [rad]. Default +30° (see `travel_min_rad`).
     #[schemars(extend("x-unit" = "rad", "minimum" = -FRAC_PI_2, "maximum" = FRAC_PI_2))]
     pub travel_max_rad: f64,
-    /// Maximum arm speed \[rad/s\]. Default 60°/0.2 s = 5.236 rad/s (§4.1 and the HS-5485HB
+    /// Maximum arm speed [rad/s]. Default 60°/0.2 s = 5.236 rad/s (§4.1 and the HS-5485HB
     /// data sheet at 4.8 V, no load).
     #[schemars(extend("x-unit" = "rad/s", "exclusiveMinimum" = 0))]
     pub max_speed_rad_s: PerAxis,
-    /// Dead band width \[µs\]: the servo does not move while the commanded pulse is within ±half
+    /// Dead band width [µs]: the servo does not move while the commanded pulse is within ±half
     /// of it from the arm's position, and stops as soon as it gets inside. Default 5 µs:
     /// Hitec's data sheets list the dead band width this way (HS-311 sheet: 5 µs); the
     /// HS-5485HB value was not found, so the family value is used.
     #[schemars(extend("x-unit" = "µs", "minimum" = 0))]
     pub deadband_us: PerAxis,
-    /// First-order time constant of the arm's approach \[s\]; 0 = pure rate limit. Default 0:
+    /// First-order time constant of the arm's approach [s]; 0 = pure rate limit. Default 0:
     /// a digital servo's position loop runs at the rate limit until it is within a fraction of
     /// a degree of the target, far below what the 50 ms control period can see.
     #[schemars(extend("x-unit" = "s", "minimum" = 0, "maximum" = 1))]
     pub lag_s: PerAxis,
-    /// Gear backlash \[°\]: total play between the servo's gear train and its output arm. The
+    /// Gear backlash [°]: total play between the servo's gear train and its output arm. The
     /// arm does not move until the gears have crossed the play, then follows them half the
     /// play behind (a dead zone with hysteresis on the arm angle); a reversing command loses
     /// the whole play before the arm turns back. Default 0: the data sheet prints none;
@@ -240,20 +240,20 @@ impl Default for ServoParams {
 #[derive(Clone, Debug, PartialEq, Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct PwmParams {
-    /// Frame period \[s\]. Default 0.02 (§4.1: 20 ms pulse cycle, 50 Hz).
+    /// Frame period [s]. Default 0.02 (§4.1: 20 ms pulse cycle, 50 Hz).
     #[schemars(extend("x-unit" = "s", "exclusiveMinimum" = 0))]
     pub frame_period_s: f64,
     /// Time of the first frame boundary after t = 0 minus one frame, i.e. frames start at
-    /// phase + k·period \[s\]. Default 0: chosen; TIM2 and TIM3 are free-running.
+    /// phase + k·period [s]. Default 0: chosen; TIM2 and TIM3 are free-running.
     #[schemars(extend("x-unit" = "s", "minimum" = 0))]
     pub frame_phase_s: f64,
-    /// Length of one compare tick \[µs\]. Default 1 (Listing 1: CCR counts microseconds).
+    /// Length of one compare tick [µs]. Default 1 (Listing 1: CCR counts microseconds).
     #[schemars(extend("x-unit" = "µs", "exclusiveMinimum" = 0))]
     pub tick_us: f64,
-    /// Shortest pulse the servo accepts \[µs\]. Default 900 (§4.1: 900–2100 µs).
+    /// Shortest pulse the servo accepts [µs]. Default 900 (§4.1: 900–2100 µs).
     #[schemars(extend("x-unit" = "µs", "exclusiveMinimum" = 0))]
     pub min_pulse_us: f64,
-    /// Longest pulse the servo accepts \[µs\]. Default 2100 (§4.1).
+    /// Longest pulse the servo accepts [µs]. Default 2100 (§4.1).
     #[schemars(extend("x-unit" = "µs", "exclusiveMinimum" = 0))]
     pub max_pulse_us: f64,
 }
@@ -274,18 +274,18 @@ impl Default for PwmParams {
 #[derive(Clone, Debug, PartialEq, Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct PanelParams {
-    /// ADC resolution \[bits\]. Default 12 (§4.1: the STM32F401's 12-bit ADC).
+    /// ADC resolution [bits]. Default 12 (§4.1: the STM32F401's 12-bit ADC).
     #[schemars(extend("x-unit" = "bit", "minimum" = 1, "maximum" = 16))]
     pub adc_bits: u32,
-    /// Gaussian read noise, σ \[counts\]. Default 2: chosen, a few LSB for a high-impedance
+    /// Gaussian read noise, σ [counts]. Default 2: chosen, a few LSB for a high-impedance
     /// divider read by an unbuffered SAR ADC (≈ 0.16 mm on x).
     #[schemars(extend("x-unit" = "ADC count", "minimum" = 0))]
     pub noise_counts: f64,
-    /// Contact force below which the films do not touch: no reading \[N\]. Default 0.45: chosen
+    /// Contact force below which the films do not touch: no reading [N]. Default 0.45: chosen
     /// so that a 70 g ball (0.69 N, the paper's minimum, §4.1) is above it at rest.
     #[schemars(extend("x-unit" = "N", "minimum" = 0))]
     pub touch_threshold_n: f64,
-    /// Width of the marginal band above the threshold \[N\], where readings are often displaced
+    /// Width of the marginal band above the threshold [N], where readings are often displaced
     /// or lost. Default 0.35: chosen, so the band ends at 0.80 N, below a 100 g ball at rest
     /// (0.98 N) — the paper: errors "very rare" at rest with 100 g.
     #[schemars(extend("x-unit" = "N", "minimum" = 0))]
@@ -342,19 +342,19 @@ impl Default for PanelParams {
 #[derive(Clone, Debug, PartialEq, Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct PhysicsParams {
-    /// Physics step \[s\]. Default 0.001: 50 steps per 50 ms control period, one panel sample
+    /// Physics step [s]. Default 0.001: 50 steps per 50 ms control period, one panel sample
     /// per step (n = 50, §4.1).
     #[schemars(extend("x-unit" = "s", "exclusiveMinimum" = 0, "maximum" = 0.01))]
     pub dt_s: f64,
-    /// Gravity \[m/s²\]. Default 9.80665 (standard gravity; reproduces C_x, C_y of eq. 13-14).
+    /// Gravity [m/s²]. Default 9.80665 (standard gravity; reproduces C_x, C_y of eq. 13-14).
     #[schemars(extend("x-unit" = "m/s²", "exclusiveMinimum" = 0))]
     pub gravity_m_s2: f64,
-    /// Rapier's `length_unit` \[m\]: the size its tolerances are scaled to. Default 0.03,
+    /// Rapier's `length_unit` [m]: the size its tolerances are scaled to. Default 0.03,
     /// about the ball's diameter; Rapier's 1 m default would allow 5 mm of penetration slop
     /// and 2 cm of speculative margin around a 14.5 mm ball.
     #[schemars(extend("x-unit" = "m", "minimum" = 0.001, "maximum" = 1))]
     pub length_unit_m: f64,
-    /// Natural frequency of Rapier's soft contact \[Hz\]. Default 300: chosen; Rapier's 30 Hz
+    /// Natural frequency of Rapier's soft contact [Hz]. Default 300: chosen; Rapier's 30 Hz
     /// lets a resting 100 g ball sink ≈ g/ω² = 0.28 mm into the plate, which shortens the
     /// rolling radius by 2 % and slows rolling by 1 %; at 300 Hz the sink is ≈ 3 µm. (The real
     /// steel-on-film contact is stiffer still.)
@@ -372,7 +372,7 @@ pub struct PhysicsParams {
     /// Continuous collision detection on the ball. Default true, so a dropped or fast ball
     /// cannot tunnel through the thin plate.
     pub ccd: bool,
-    /// Ball speed above which the run counts as diverged \[m/s\]. Default 10: chosen, ten times
+    /// Ball speed above which the run counts as diverged [m/s]. Default 10: chosen, ten times
     /// anything the rig can produce (a 5 cm drop lands at 1 m/s).
     #[schemars(extend("x-unit" = "m/s", "exclusiveMinimum" = 0))]
     pub diverged_speed_m_s: f64,
@@ -458,7 +458,7 @@ fn finite(key: &str, v: f64) -> Result<(), ParamError> {
 }
 
 impl PlantParams {
-    /// Gravity in the rig's frame \[m/s²\]: straight down, turned by the rig's level error.
+    /// Gravity in the rig's frame [m/s²]: straight down, turned by the rig's level error.
     pub fn gravity_vector(&self) -> rapier3d::math::glamx::DVec3 {
         let down = rapier3d::math::glamx::DVec3::new(0.0, 0.0, -self.physics.gravity_m_s2);
         crate::linkage::plate_rotation(self.plate.level_error_rad).inverse() * down

@@ -50,7 +50,7 @@ pub struct Plant {
 
 impl Plant {
     /// A plant with the plate level (servos at the neutral pulses) and the ball at rest on it at
-    /// plate-frame `ball_start_xy` \[m\]; `seed` seeds the panel's random errors.
+    /// plate-frame `ball_start_xy` [m]; `seed` seeds the panel's random errors.
     pub fn new(
         params: &PlantParams,
         ball_start_xy: [f64; 2],
@@ -141,7 +141,7 @@ impl Plant {
         self.run_steps(samples)
     }
 
-    /// Puts the servo arms at `angles` [ϕ, θ] \[rad\] at rest now, with those angles as their
+    /// Puts the servo arms at `angles` [ϕ, θ] [rad] at rest now, with those angles as their
     /// target and the matching pulses on the PWM; the plate jumps to the pose they give and
     /// the ball is put back at rest on it at its plate-frame position. Ends a tilt override.
     pub fn set_servo_angles_now(&mut self, angles: [f64; 2]) {
@@ -157,7 +157,7 @@ impl Plant {
         self.teleport_plate(tilt);
     }
 
-    /// Holds the plate at tilts [Φ, Θ] \[rad\] regardless of the servos (`None`: follow the
+    /// Holds the plate at tilts [Φ, Θ] [rad] regardless of the servos (`None`: follow the
     /// servos again from the next step). For tests and studies beyond the linkage's reach
     /// (|Φ| ≤ asin(d/L_x) = 8.4°). Setting a tilt jumps the plate there and puts the ball back
     /// at rest on it at its plate-frame position.
@@ -168,13 +168,13 @@ impl Plant {
         }
     }
 
-    /// Puts the ball at rest on the plate at plate-frame `xy` \[m\].
+    /// Puts the ball at rest on the plate at plate-frame `xy` [m].
     pub fn place_ball(&mut self, xy: [f64; 2]) {
         self.place_ball_above(xy, 0.0);
     }
 
     /// Puts the ball at rest with its lowest point `gap_m` above the plate at plate-frame
-    /// `xy` \[m\] (to drop it).
+    /// `xy` [m] (to drop it).
     pub fn place_ball_above(&mut self, xy: [f64; 2], gap_m: f64) {
         let world = scene::ball_world_on_plate(self.tilt, xy, self.radius + gap_m.max(0.0));
         self.scene.place_ball(world, DQuat::IDENTITY);
@@ -187,7 +187,7 @@ impl Plant {
         }
     }
 
-    /// Sets the ball rolling without slip at plate-frame velocity `vel_xy` \[m/s\] relative to
+    /// Sets the ball rolling without slip at plate-frame velocity `vel_xy` [m/s] relative to
     /// the plate, where it is now (as a flick of a finger would).
     pub fn launch_ball(&mut self, vel_xy: [f64; 2]) {
         let n = self.plate_rot * DVec3::Z;
@@ -213,7 +213,7 @@ impl Plant {
         self.frames_lost = lost;
     }
 
-    /// A push on the ball through its centre (a finger's tap): `impulse_xy` \[N·s\] in the plate
+    /// A push on the ball through its centre (a finger's tap): `impulse_xy` [N·s] in the plate
     /// frame. The ball first slides; the contact's friction sets it rolling.
     pub fn push_ball(&mut self, impulse_xy: [f64; 2]) {
         let body = &self.scene.bodies[self.scene.ball];
@@ -283,7 +283,7 @@ impl Plant {
         self.steps
     }
 
-    /// Simulated time \[s\].
+    /// Simulated time [s].
     pub fn time(&self) -> f64 {
         self.steps as f64 * self.params.physics.dt_s
     }
@@ -303,7 +303,7 @@ impl Plant {
         &self.scene.integration
     }
 
-    /// Servo targets \[rad\] from the latest latched pulses.
+    /// Servo targets [rad] from the latest latched pulses.
     pub fn servo_targets(&self) -> [f64; 2] {
         [self.servos[0].target(), self.servos[1].target()]
     }

@@ -66,13 +66,13 @@ impl Pwm {
         self.active
     }
 
-    /// Pulse width of the current frame on `axis` \[µs\], clamped to what the servo accepts.
+    /// Pulse width of the current frame on `axis` [µs], clamped to what the servo accepts.
     pub fn pulse_us(&self, axis: usize) -> f64 {
         (f64::from(self.active[axis]) * self.params.tick_us)
             .clamp(self.params.min_pulse_us, self.params.max_pulse_us)
     }
 
-    /// Time of the next frame boundary \[s\].
+    /// Time of the next frame boundary [s].
     pub fn next_frame_s(&self) -> f64 {
         self.next_frame_s
     }

@@ -66,7 +66,7 @@
 
 use rapier3d::math::glamx::DVec3;
 
-/// Below this rolling speed at the contact \[m/s\] the ball counts as not rolling when choosing
+/// Below this rolling speed at the contact [m/s] the ball counts as not rolling when choosing
 /// the direction of a saturated torque.
 const ROLLING_EPS_M_S: f64 = 1e-6;
 
@@ -78,7 +78,7 @@ pub const RETURN_STEPS: f64 = 10.0;
 /// Whether the ball sits in a dent of the film or rolls.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Grip {
-    /// At rest in the dent it pressed at plate-frame `dent` \[m\] (its contact point then).
+    /// At rest in the dent it pressed at plate-frame `dent` [m] (its contact point then).
     Stuck { dent: [f64; 2] },
     /// Rolling (or sliding, or in the air).
     Rolling,
@@ -87,17 +87,17 @@ pub enum Grip {
 /// The state the rolling-resistance torque depends on (world frame, SI).
 #[derive(Clone, Copy, Debug)]
 pub struct RollingState {
-    /// Ball angular velocity \[rad/s\].
+    /// Ball angular velocity [rad/s].
     pub ball_angvel: DVec3,
-    /// Plate angular velocity over the coming step \[rad/s\].
+    /// Plate angular velocity over the coming step [rad/s].
     pub plate_angvel: DVec3,
     /// Unit normal of the plate surface, pointing to the ball.
     pub normal: DVec3,
-    /// Gravity \[m/s²\].
+    /// Gravity [m/s²].
     pub gravity: DVec3,
-    /// Ball mass \[kg\].
+    /// Ball mass [kg].
     pub mass: f64,
-    /// Ball radius \[m\].
+    /// Ball radius [m].
     pub radius: f64,
     /// Coefficient of rolling resistance μ_r.
     pub mu_r: f64,
@@ -105,21 +105,21 @@ pub struct RollingState {
     pub mu_s: f64,
     /// Viscous rolling resistance c [1/s] (the rolling speed's decay rate on a level plate).
     pub viscous: f64,
-    /// Normal force \[N\] (the previous step's, from the contact impulse).
+    /// Normal force [N] (the previous step's, from the contact impulse).
     pub normal_force: f64,
-    /// Physics step \[s\].
+    /// Physics step [s].
     pub dt: f64,
     /// Stuck in a dent: the contact point's offset from the dent's bottom, along the plate
-    /// (world frame) \[m\]; `None` while rolling.
+    /// (world frame) [m]; `None` while rolling.
     pub stuck_offset: Option<DVec3>,
-    /// Half-width δ of the dent \[m\]: a stuck ball rolled farther than this has left it.
+    /// Half-width δ of the dent [m]: a stuck ball rolled farther than this has left it.
     pub dent_half_width: f64,
 }
 
 /// What the resistance does over the coming step.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Resistance {
-    /// Torque \[N·m\] to apply to the ball (zero without contact).
+    /// Torque [N·m] to apply to the ball (zero without contact).
     pub torque: DVec3,
     /// The ball is stuck at the end of the step (it was, and held; or it came to rest).
     pub stuck: bool,

@@ -172,14 +172,14 @@ impl Scene {
         body.reset_torques(true);
     }
 
-    /// Sets the ball's linear \[m/s\] and angular \[rad/s\] velocity (world frame).
+    /// Sets the ball's linear [m/s] and angular [rad/s] velocity (world frame).
     pub fn set_ball_velocity(&mut self, linvel: DVec3, angvel: DVec3) {
         let body = &mut self.bodies[self.ball];
         body.set_linvel(to_vec(linvel), true);
         body.set_angvel(to_vec(angvel), true);
     }
 
-    /// The ball's centre \[m\] and linear velocity \[m/s\] (world frame; Rapier's stored velocity).
+    /// The ball's centre [m] and linear velocity [m/s] (world frame; Rapier's stored velocity).
     pub fn ball_motion(&self) -> (DVec3, DVec3) {
         let body = &self.bodies[self.ball];
         (from_vec(body.translation()), from_vec(body.linvel()))
@@ -222,7 +222,7 @@ impl Scene {
         );
     }
 
-    /// Normal impulse of the ball–plate contact over the last step \[N·s\] (0 without contact).
+    /// Normal impulse of the ball–plate contact over the last step [N·s] (0 without contact).
     pub fn contact_impulse(&self) -> f64 {
         self.narrow_phase
             .contact_pair(self.ball_collider, self.plate_collider)

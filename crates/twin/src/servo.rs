@@ -83,12 +83,12 @@ impl Servo {
         self.condition = condition;
     }
 
-    /// Target arm angle \[rad\] for a pulse width \[µs\], within the travel limits.
+    /// Target arm angle [rad] for a pulse width [µs], within the travel limits.
     pub fn angle_for_pulse(&self, pulse_us: f64) -> f64 {
         ((pulse_us - self.neutral_us) / self.us_per_rad).clamp(self.travel[0], self.travel[1])
     }
 
-    /// Pulse width \[µs\] that names `angle_rad` (not rounded to ticks).
+    /// Pulse width [µs] that names `angle_rad` (not rounded to ticks).
     pub fn pulse_for_angle(&self, angle_rad: f64) -> f64 {
         self.neutral_us + angle_rad * self.us_per_rad
     }
@@ -142,28 +142,28 @@ impl Servo {
         }
     }
 
-    /// Arm angle \[rad\]: what the rod and the plate see (the gear angle less the backlash).
+    /// Arm angle [rad]: what the rod and the plate see (the gear angle less the backlash).
     pub fn angle(&self) -> f64 {
         self.arm
     }
 
-    /// Angle of the gear train the position loop turns \[rad\] (equals [`Servo::angle`]
+    /// Angle of the gear train the position loop turns [rad] (equals [`Servo::angle`]
     /// without backlash).
     pub fn gear_angle(&self) -> f64 {
         self.gear
     }
 
-    /// Target arm angle \[rad\] from the latest latched pulse.
+    /// Target arm angle [rad] from the latest latched pulse.
     pub fn target(&self) -> f64 {
         self.target
     }
 
-    /// Arm speed over the last step \[rad/s\].
+    /// Arm speed over the last step [rad/s].
     pub fn speed(&self) -> f64 {
         self.speed
     }
 
-    /// Half the dead band width as an arm angle \[rad\].
+    /// Half the dead band width as an arm angle [rad].
     pub fn half_band_rad(&self) -> f64 {
         self.half_band_rad
     }
