@@ -189,6 +189,7 @@ pub struct FitParam {
     pub key: String,
     /// Bounds of the fitted value (of the ratio, for a [`FitParam::ratio_of`] parameter).
     pub min: f64,
+    /// Upper bound of the search.
     pub max: f64,
     /// Where the bounds come from.
     pub source: String,
@@ -229,7 +230,9 @@ pub fn fit_names(fit: &[FitParam]) -> Vec<String> {
 /// What was observed: a number or a flag.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Observed {
+    /// A measured value (an ISE, a settling time).
     Number(f64),
+    /// A yes or no (settled, the ball kept).
     Flag(bool),
 }
 
@@ -238,7 +241,9 @@ pub enum Observed {
 pub struct Target {
     /// Index into [`Calibration::scenes`].
     pub scene: usize,
+    /// What was measured.
     pub metric: Metric,
+    /// What the rig showed.
     pub observed: Observed,
     /// 0 = held out: measured and reported, not part of the objective.
     pub weight: f64,
@@ -247,9 +252,13 @@ pub struct Target {
 /// A recorded run the twin should reproduce sample by sample.
 #[derive(Clone, Debug)]
 pub struct Trajectory {
+    /// Index into [`Calibration::scenes`].
     pub scene: usize,
+    /// The recorded run's CSV.
     pub csv: PathBuf,
+    /// Its samples.
     pub recorded: Recorded,
+    /// Weight of its cost in the objective (0 = held out).
     pub weight: f64,
     /// Panel-noise seed of the simulated run (the scene's own when unset).
     pub seed: Option<u64>,
@@ -259,7 +268,9 @@ pub struct Trajectory {
 /// evaluation).
 #[derive(Clone, Debug)]
 pub struct SceneSource {
+    /// The scene file.
     pub path: PathBuf,
+    /// Its text.
     pub text: String,
     /// The scene as the file says, without the fit (for names and defaults).
     pub scene: Scene,
@@ -268,15 +279,23 @@ pub struct SceneSource {
 /// A loaded, checked calibration.
 #[derive(Clone, Debug)]
 pub struct Calibration {
+    /// The calibration file.
     pub path: PathBuf,
+    /// What it fits, in words.
     pub description: String,
+    /// Particles of the swarm.
     pub particles: usize,
+    /// Iterations of the swarm.
     pub iterations: u64,
     /// Panel-noise seeds each candidate runs on ([`super::objective`]).
     pub seeds: usize,
+    /// The plant keys fitted, with their bounds.
     pub fit: Vec<FitParam>,
+    /// The scenes the observations refer to.
     pub scenes: Vec<SceneSource>,
+    /// The metrics the rig showed.
     pub targets: Vec<Target>,
+    /// The recorded runs to reproduce.
     pub trajectories: Vec<Trajectory>,
     /// Experiments not yet run on the rig (`[[candidate]]`), for `--suggest`.
     pub candidates: Vec<SceneSource>,

@@ -63,8 +63,9 @@ pub fn planned_evaluations(cal: &Calibration) -> usize {
 pub struct Interval {
     /// The parameter's name in the report.
     pub key: String,
-    /// Bounds of the 90 % interval, in the parameter's unit.
+    /// Lower end of the 90 % interval, in the parameter's unit.
     pub lo: f64,
+    /// Upper end of the 90 % interval.
     pub hi: f64,
     /// Its width as a share of the parameter's bounds.
     pub width: f64,
