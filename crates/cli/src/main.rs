@@ -226,7 +226,7 @@ enum Command {
         /// committed calibration on today's physics).
         #[arg(long, value_name = "PLANT")]
         at: Option<PathBuf>,
-        /// Rank the file's [[candidate]] experiments by how far each would shrink the widest
+        /// Rank the file's `[[candidate]]` experiments by how far each would shrink the widest
         /// 90 % interval (the next run to make on the rig).
         #[arg(long)]
         suggest: bool,
