@@ -9,7 +9,6 @@ mod common;
 
 use ballplate_record::{CSV_HEADER, read_rrd_summary};
 use common::{assert_bad_input, ballplate, scratch};
-use std::os::unix::process::CommandExt as _;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
@@ -21,15 +20,7 @@ fn spawn(args: &[&str]) -> Child {
         .current_dir(common::repo())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped());
-    // SAFETY: between fork and exec, signal(2) only, which is async-signal-safe. A test run in
-    // the background of a script inherits SIGINT ignored, and ballplate rightly keeps it so.
-    unsafe {
-        command.pre_exec(|| {
-            libc::signal(libc::SIGINT, libc::SIG_DFL);
-            libc::signal(libc::SIGTERM, libc::SIG_DFL);
-            Ok(())
-        });
-    }
+    common::with_default_signals(&mut command);
     command.spawn().expect("the ballplate binary runs")
 }
 

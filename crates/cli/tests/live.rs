@@ -40,6 +40,7 @@ fn command(args: &[&str]) -> Command {
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped());
+    common::with_default_signals(&mut c);
     c
 }
 

@@ -46,3 +46,18 @@ pub fn assert_bad_input(out: &Output, must_name: &[&str]) {
     }
     assert!(!err.contains("panicked"), "{err}");
 }
+
+/// Lets `command` catch SIGINT and SIGTERM as from a terminal: a test run in the background of
+/// a script inherits both ignored, and ballplate rightly keeps an ignored signal ignored.
+#[cfg(unix)]
+pub fn with_default_signals(command: &mut std::process::Command) -> &mut std::process::Command {
+    use std::os::unix::process::CommandExt as _;
+    // SAFETY: between fork and exec, signal(2) only, which is async-signal-safe.
+    unsafe {
+        command.pre_exec(|| {
+            libc::signal(libc::SIGINT, libc::SIG_DFL);
+            libc::signal(libc::SIGTERM, libc::SIG_DFL);
+            Ok(())
+        })
+    }
+}
