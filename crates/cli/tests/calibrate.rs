@@ -28,8 +28,8 @@ fn calibration(dir: &Path, fit: &str, obs: &str) -> String {
 }
 
 const FIT: &str = "[[fit]]\nkey = \"plant.ball.viscous_rolling_s\"\nmin = 0.0\nmax = 1.0\n";
-/// The breakaway resistance fitted as a ratio to the rolling one.
-const RATIO: &str = "[[fit]]\nkey = \"plant.ball.static_rolling_resistance\"\nratio_of = \"plant.ball.rolling_resistance\"\nmin = 1.0\nmax = 4.0\n[[fit]]\nkey = \"plant.ball.rolling_resistance\"\nmin = 0.001\nmax = 0.003\n";
+/// The breakaway ratio μ_s/μ_r fitted from below its valid range.
+const RATIO: &str = "[[fit]]\nkey = \"plant.ball.breakaway_ratio\"\nmin = 0.5\nmax = 4.0\n";
 const TARGET: &str = "[[target]]\nscene = \"scene.toml\"\nmetric = \"ise.x\"\nvalue = 100.0\n";
 
 #[test]
@@ -88,17 +88,13 @@ fn bad_calibration_files_fail_in_one_line_before_running() {
             vec!["trajectory[0]", "other.csv", "schema"],
         ),
         (
-            RATIO.replacen("rolling_resistance\"\nmin", "viscous_rolling_s\"\nmin", 1),
-            TARGET.into(),
-            vec!["fit[0]", "ratio_of", "viscous_rolling_s"],
-        ),
-        (
-            RATIO.replace("min = 1.0", "min = 0.5"),
+            RATIO.into(),
             TARGET.into(),
             vec![
                 "fit[0]",
-                "static_rolling_resistance/plant.ball.rolling_resistance",
+                "plant.ball.breakaway_ratio",
                 "min = 0.5",
+                "between 1 and 10",
             ],
         ),
         (

@@ -62,12 +62,22 @@ pub struct BallParams {
     pub rolling_resistance: f64,
     /// Breakaway resistance μ_s ≥ μ_r of a ball at rest (dimensionless; holding torque
     /// ≤ μ_s N r): a resting ball sinks a little into the PET film and must climb out of its
-    /// dent before it rolls, after which μ_r applies. Unset (the default): μ_s = μ_r, no
-    /// separate breakaway, since no measurement of the panel's film is at hand. Set it to study
+    /// dent before it rolls, after which μ_r applies. Unset (the default): μ_s =
+    /// `breakaway_ratio` × μ_r, which is μ_r when the ratio is unset too. Set it to study
     /// stick-slip: a ball held until the drive exceeds μ_s, then rolling against μ_r only.
+    /// When set, it takes precedence over `breakaway_ratio`.
     #[serde(skip_serializing_if = "Option::is_none")]
     #[schemars(extend("x-unit" = "1", "minimum" = 0))]
     pub static_rolling_resistance: Option<f64>,
+    /// Breakaway resistance as a multiple of the rolling resistance, μ_s/μ_r (dimensionless,
+    /// 1 to 10), for a plant whose breakaway is known relative to its rolling: μ_s follows μ_r
+    /// when a sweep or a fit changes μ_r. Unset: 1. Rolling bearings start at up to about
+    /// twice their running torque (SKF, Rolling bearings catalogue, "Starting torque"), and a
+    /// ball dwelling in a viscoelastic film sinks in further; 10 bounds what a ball that rolls
+    /// at all could need. `static_rolling_resistance`, when set, gives μ_s instead.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schemars(extend("x-unit" = "1", "minimum" = 1, "maximum" = 10))]
+    pub breakaway_ratio: Option<f64>,
     /// Half-width δ of the dent a resting ball presses into the panel's film [m]: a ball at
     /// rest stays stuck while its contact point stays within δ of where it came to rest (the
     /// plate turning under it, a servo step, rolls it a few µm inside the dent), and breaks away
@@ -98,6 +108,7 @@ impl Default for BallParams {
             restitution: 0.5,
             rolling_resistance: 0.001,
             static_rolling_resistance: None,
+            breakaway_ratio: None,
             dent_half_width_m: 1.5e-4,
             viscous_rolling_s: 0.0,
         }
@@ -105,10 +116,11 @@ impl Default for BallParams {
 }
 
 impl BallParams {
-    /// The breakaway resistance μ_s (μ_r when unset).
+    /// The breakaway resistance μ_s: `static_rolling_resistance`, else `breakaway_ratio` × μ_r,
+    /// else μ_r.
     pub fn breakaway_resistance(&self) -> f64 {
         self.static_rolling_resistance
-            .unwrap_or(self.rolling_resistance)
+            .unwrap_or(self.breakaway_ratio.unwrap_or(1.0) * self.rolling_resistance)
     }
 
     /// Radius of a solid sphere of this mass and density [m].
@@ -487,6 +499,16 @@ impl PlantParams {
                 "ball.static_rolling_resistance",
                 "finite and >= ball.rolling_resistance",
                 mu_s,
+            ));
+        }
+
+        if let Some(ratio) = b.breakaway_ratio
+            && !(ratio.is_finite() && (1.0..=10.0).contains(&ratio))
+        {
+            return Err(err(
+                "ball.breakaway_ratio",
+                "between 1 and 10 (breakaway over rolling resistance)",
+                ratio,
             ));
         }
 

@@ -133,6 +133,40 @@ fn servo_ramp_breaks_the_ball_away_at_mu_s() {
     }
 }
 
+/// `breakaway_ratio` carries μ_s as a multiple of μ_r: the ramp breaks the ball away at
+/// ratio × μ_r, exactly where the same μ_s given absolutely does, and a plant with a higher
+/// μ_r and the same ratio holds the ball to a higher tilt.
+#[test]
+fn the_breakaway_ratio_scales_with_the_rolling_resistance() {
+    let mut by_ratio = lab(1.0, 0.0);
+    by_ratio.ball.static_rolling_resistance = None;
+    by_ratio.ball.breakaway_ratio = Some(3.0);
+    let mut absolute = lab(1.0, 0.0);
+    absolute.ball.static_rolling_resistance = Some(by_ratio.ball.breakaway_resistance());
+    let (r, a) = (ramp(&by_ratio), ramp(&absolute));
+    assert_eq!((r.held, r.broke), (a.held, a.broke));
+    assert!(
+        r.held < 0.003 && r.broke > 0.003,
+        "held {} broke {}",
+        r.held,
+        r.broke
+    );
+
+    let mut rougher = by_ratio.clone();
+    rougher.ball.rolling_resistance = 0.0015;
+    let rough = ramp(&rougher);
+    assert!(
+        rough.held < 0.0045 && rough.broke > 0.0045,
+        "μ_r 0.0015 × 3: held {} broke {}",
+        rough.held,
+        rough.broke
+    );
+    // An absolute μ_s takes precedence over the ratio.
+    let mut both = rougher.clone();
+    both.ball.static_rolling_resistance = Some(0.0015);
+    assert_eq!(both.ball.breakaway_resistance(), 0.0015);
+}
+
 /// After the breakaway the ball rolls against μ_r alone, accelerating down a steeper tilt and
 /// decelerating on a level plate at (5/7) g (sin Φ − μ_r cos Φ) (within 2 %).
 #[test]

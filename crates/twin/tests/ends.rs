@@ -68,6 +68,11 @@ fn validate_names_the_key() {
         p.validate().unwrap_err().key,
         "ball.static_rolling_resistance"
     );
+    for ratio in [0.5, 11.0, f64::NAN] {
+        let mut p = PlantParams::default();
+        p.ball.breakaway_ratio = Some(ratio);
+        assert_eq!(p.validate().unwrap_err().key, "ball.breakaway_ratio");
+    }
     let mut p = PlantParams::default();
     p.servo.travel_min_rad = 1.0;
     assert_eq!(p.validate().unwrap_err().key, "servo.travel_min_rad");

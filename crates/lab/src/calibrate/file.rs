@@ -17,12 +17,6 @@
 //! max = 1.0
 //! source = "why these bounds"            # optional, copied to the report
 //!
-//! [[fit]]
-//! key = "plant.ball.static_rolling_resistance"
-//! ratio_of = "plant.ball.rolling_resistance"   # optional: fit KEY as a multiple of another
-//! min = 1.0                                    # fitted key (bounds are then ratios), for a
-//! max = 4.0                                    # parameter bounded by another one (μ_s ≥ μ_r)
-//!
 //! [[target]]
 //! scene = "../paper/fig05_mpc3.toml"     # relative to this file
 //! metric = "ise.x"                       # see `Metric`
@@ -134,11 +128,6 @@ struct RawFit {
     /// Where the bounds come from, copied to the report.
     #[serde(default)]
     source: String,
-    /// Another `[[fit]]` key: fit this key as a multiple of that one's value, with `min` and
-    /// `max` bounding the ratio (for a parameter the scene bounds by another, such as the
-    /// breakaway resistance, which is never below the rolling resistance).
-    #[serde(default)]
-    ratio_of: Option<String>,
 }
 
 /// One observed metric.
@@ -187,15 +176,12 @@ fn one() -> f64 {
 pub struct FitParam {
     /// The `plant.*` key the parameter sets.
     pub key: String,
-    /// Bounds of the fitted value (of the ratio, for a [`FitParam::ratio_of`] parameter).
+    /// Lower bound of the search.
     pub min: f64,
     /// Upper bound of the search.
     pub max: f64,
     /// Where the bounds come from.
     pub source: String,
-    /// Index of the fitted parameter this one is a multiple of: the key is set to the fitted
-    /// value times that parameter's.
-    pub ratio_of: Option<usize>,
 }
 
 impl FitParam {
@@ -205,26 +191,20 @@ impl FitParam {
     }
 }
 
-/// The overrides that set the fitted parameters `fit` to the values `x` (a ratio parameter
-/// to its ratio times the value of the parameter it refers to).
+/// The overrides that set the fitted parameters `fit` to the values `x`.
 pub fn fit_overrides(fit: &[FitParam], x: &[f64]) -> Vec<Override> {
     fit.iter()
         .zip(x)
         .map(|(f, v)| Override {
             key: f.key.clone(),
-            value: toml::Value::Float(f.ratio_of.map_or(*v, |j| v * x[j])),
+            value: toml::Value::Float(*v),
         })
         .collect()
 }
 
-/// The name of each fitted parameter in reports: its key, or `KEY/OTHER` for a ratio.
+/// The name of each fitted parameter in reports: its key.
 pub fn fit_names(fit: &[FitParam]) -> Vec<String> {
-    fit.iter()
-        .map(|f| match f.ratio_of {
-            Some(j) => format!("{}/{}", f.key, fit[j].key),
-            None => f.key.clone(),
-        })
-        .collect()
+    fit.iter().map(|f| f.key.clone()).collect()
 }
 
 /// What was observed: a number or a flag.
@@ -403,74 +383,25 @@ impl Calibration {
                     f.min, f.max
                 )));
             }
-            let ratio_of = match &f.ratio_of {
-                None => None,
-                Some(other) => {
-                    let j = raw
-                        .fit
-                        .iter()
-                        .position(|g| &g.key == other && g.ratio_of.is_none())
-                        .ok_or_else(|| {
-                            err(format!(
-                                "{name}: ratio_of must name another [[fit]] key that is not \
-                                 a ratio itself, got {other}"
-                            ))
-                        })?;
-                    if f.min <= 0.0 {
-                        return Err(err(format!(
-                            "{name}: a ratio's min must be above 0, got {}",
-                            f.min
-                        )));
-                    }
-                    Some(j)
-                }
-            };
             cal.fit.push(FitParam {
                 key: f.key.clone(),
                 min: f.min,
                 max: f.max,
                 source: f.source.clone(),
-                ratio_of,
             });
         }
-        // Every corner of the bounds must give values `check` accepts, in every scene (a
-        // parameter's bound alone can be valid and its combination with another's not: the
-        // breakaway resistance at its lowest ratio over the rolling resistance at its highest).
-        let names = fit_names(&cal.fit);
-        for i in 0..cal.fit.len() {
-            for (bound, u) in [("min", 0.0), ("max", 1.0)] {
-                let related: Vec<usize> = match cal.fit[i].ratio_of {
-                    Some(j) => vec![j],
-                    None => Vec::new(),
-                };
-                for corner in 0..(1usize << related.len()) {
-                    let mut x: Vec<f64> = cal.fit.iter().map(|f| f.min).collect();
-                    x[i] = cal.fit[i].min + u * cal.fit[i].range();
-                    for (b, &j) in related.iter().enumerate() {
-                        x[j] = if corner >> b & 1 == 1 {
-                            cal.fit[j].max
-                        } else {
-                            cal.fit[j].min
-                        };
-                    }
-                    let mut o = cal.base.clone();
-                    o.extend(
-                        fit_overrides(&cal.fit, &x)
-                            .into_iter()
-                            .enumerate()
-                            .filter(|(k, _)| *k == i || related.contains(k))
-                            .map(|(_, o)| o),
-                    );
-                    for s in cal.scenes.iter().chain(&cal.candidates) {
-                        overrides::parse_scene(&s.text, &s.path, &o).map_err(|e| {
-                            err(format!(
-                                "fit[{i}] (key {}): {bound} = {} is not a valid value: {}",
-                                names[i],
-                                cal.fit[i].min + u * cal.fit[i].range(),
-                                e.0
-                            ))
-                        })?;
-                    }
+        // Each bound must give a value `check` accepts, in every scene.
+        for (i, f) in cal.fit.iter().enumerate() {
+            for (bound, value) in [("min", f.min), ("max", f.max)] {
+                let mut o = cal.base.clone();
+                o.extend(fit_overrides(std::slice::from_ref(f), &[value]));
+                for s in cal.scenes.iter().chain(&cal.candidates) {
+                    overrides::parse_scene(&s.text, &s.path, &o).map_err(|e| {
+                        err(format!(
+                            "fit[{i}] (key {}): {bound} = {value} is not a valid value: {}",
+                            f.key, e.0
+                        ))
+                    })?;
                 }
             }
         }
@@ -581,33 +512,21 @@ mod tests {
 
     const SCENE: &str = "../../scenes/paper/fig05_mpc3.toml";
 
-    fn ratio_file() -> String {
-        format!(
-            "[[fit]]\nkey = \"plant.ball.static_rolling_resistance\"\n\
-             ratio_of = \"plant.ball.rolling_resistance\"\nmin = 1.0\nmax = 4.0\n\
+    #[test]
+    fn the_breakaway_ratio_is_fitted_as_a_plant_key() {
+        let text = format!(
+            "[[fit]]\nkey = \"plant.ball.breakaway_ratio\"\nmin = 1.0\nmax = 4.0\n\
              [[fit]]\nkey = \"plant.ball.rolling_resistance\"\nmin = 0.001\nmax = 0.003\n\
              [[target]]\nscene = \"{SCENE}\"\nmetric = \"ise.x\"\nvalue = 1.0\n"
-        )
-    }
-
-    #[test]
-    fn a_ratio_parameter_sets_its_key_to_the_ratio_times_the_other() {
+        );
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cal.toml");
-        let cal = Calibration::parse(&ratio_file(), &path, &[]).unwrap();
-        assert_eq!(cal.fit[0].ratio_of, Some(1));
+        let cal = Calibration::parse(&text, &path, &[]).unwrap();
         let scene = cal.scene_with(0, &[2.5, 0.002]).unwrap();
         let b = &scene.plant.ball;
         assert_eq!(b.rolling_resistance, 0.002);
-        assert_eq!(b.static_rolling_resistance, Some(2.5 * 0.002));
-        assert_eq!(
-            fit_names(&cal.fit)[0],
-            "plant.ball.static_rolling_resistance/plant.ball.rolling_resistance"
-        );
-        // Back from a plant file: the ratio, and ratio 1 where the file leaves μ_s out.
-        let at = |o: Vec<Override>| super::super::values_in(&cal, &o).unwrap();
-        let v = at(fit_overrides(&cal.fit, &[2.5, 0.002]));
-        assert!((v[0] - 2.5).abs() < 1e-12 && v[1] == 0.002);
-        let v = at(fit_overrides(&cal.fit, &[2.5, 0.002])[1..].to_vec());
-        assert_eq!(v, vec![1.0, 0.002]);
+        assert_eq!(b.breakaway_ratio, Some(2.5));
+        assert!((b.breakaway_resistance() - 0.005).abs() < 1e-15);
+        let v = super::super::values_in(&cal, &fit_overrides(&cal.fit, &[2.5, 0.002])).unwrap();
+        assert_eq!(v, vec![2.5, 0.002]);
     }
 }

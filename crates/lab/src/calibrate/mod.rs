@@ -159,9 +159,7 @@ fn worker_pool(jobs: Option<usize>) -> Result<rayon::ThreadPool, String> {
 }
 
 /// The values a plant file (`overrides`) gives the fitted keys of `cal`: `KEY` or, for
-/// `KEY[i]`, component i of `KEY`'s array (a single number stands for both axes). A ratio
-/// parameter is its key's value over the referred one's; a plant file that leaves the ratio's
-/// key out gives ratio 1 (the breakaway resistance's default: equal to the rolling one).
+/// `KEY[i]`, component i of `KEY`'s array (a single number stands for both axes).
 pub fn values_in(
     cal: &Calibration,
     overrides: &[crate::overrides::Override],
@@ -185,26 +183,13 @@ pub fn values_in(
                 .ok_or_else(|| format!("{key}: not a number in the plant file")),
         )
     };
-    let absolute: Vec<f64> = cal
-        .fit
+    cal.fit
         .iter()
-        .map(|f| match (value_of(&f.key), f.ratio_of) {
-            (Some(v), _) => v,
-            (None, Some(j)) => value_of(&cal.fit[j].key).unwrap_or_else(|| {
-                Err(format!(
-                    "the plant file gives no value for {}",
-                    cal.fit[j].key
-                ))
-            }),
-            (None, None) => Err(format!("the plant file gives no value for {}", f.key)),
+        .map(|f| {
+            value_of(&f.key)
+                .unwrap_or_else(|| Err(format!("the plant file gives no value for {}", f.key)))
         })
-        .collect::<Result<_, _>>()?;
-    Ok(cal
-        .fit
-        .iter()
-        .zip(&absolute)
-        .map(|(f, v)| f.ratio_of.map_or(*v, |j| v / absolute[j]))
-        .collect())
+        .collect()
 }
 
 /// Called before each evaluation of the assessment: counts it, or refuses it (a stop).
