@@ -95,23 +95,24 @@ fn check_report(name: &str) {
     );
 }
 
-/// Every paper scene carries the calibrated rig's plant, exactly.
+/// Every paper scene and every fault scene carries the calibrated rig's plant, exactly.
 #[test]
-fn every_paper_scene_runs_on_the_calibrated_rig() {
+fn every_paper_and_fault_scene_runs_on_the_calibrated_rig() {
     let plant = load_plant_file(&ballplate_tests::repo_path(
         "scenes/calibrated/paper_rig.toml",
     ))
     .unwrap();
-    let dir = ballplate_tests::repo_path("scenes/paper");
-    let mut n = 0;
-    for entry in std::fs::read_dir(&dir).unwrap() {
-        let path = entry.unwrap().path();
-        if path.extension().is_some_and(|e| e == "toml") {
-            let plain = ballplate_lab::Scene::load(&path).unwrap();
-            let calibrated = load_scene(&path, &plant).unwrap();
-            assert_eq!(plain.plant, calibrated.plant, "{}", path.display());
-            n += 1;
+    for (folder, scenes) in [("scenes/paper", 10), ("scenes/faults", 33)] {
+        let mut n = 0;
+        for entry in std::fs::read_dir(ballplate_tests::repo_path(folder)).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_some_and(|e| e == "toml") {
+                let plain = ballplate_lab::Scene::load(&path).unwrap();
+                let calibrated = load_scene(&path, &plant).unwrap();
+                assert_eq!(plain.plant, calibrated.plant, "{}", path.display());
+                n += 1;
+            }
         }
+        assert_eq!(n, scenes, "{folder}");
     }
-    assert_eq!(n, 10);
 }
