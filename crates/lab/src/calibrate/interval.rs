@@ -21,8 +21,14 @@
 //! trade off against each other; the coverage study under `bench/` measures how often the
 //! intervals hold the truth.
 //!
-//! The interval spans the accepted grid values and reaches, by linear interpolation of the
-//! rise, to where the rise crosses the threshold towards the next rejected value.
+//! The interval spans the accepted grid values and reaches out to the first rejected value on
+//! each side (or the bound). The profile is known only at the grid: where between an accepted
+//! and a rejected value it crosses the threshold is not, and interpolating it linearly put the
+//! end too close to the fit for a convex rise — the coverage study (`bench/README.md`) found
+//! such intervals, often of zero width, holding the truth for only 3 of 10 parameters. So an
+//! interval is at least one grid step (1/12 of the bounds) wide on each side that is not a
+//! bound, and *pinned* (narrower than [`PINNED_WIDTH`]) means that the profile rejects the
+//! grid values next to the accepted ones.
 //!
 //! The accepted values of every parameter (with the fit), each on its K seeds, are the
 //! *plausible runs*; what they measure for each target is the prediction ([`Prediction`]): the
@@ -38,8 +44,10 @@ use serde::Serialize;
 /// Confidence level of the intervals.
 pub const LEVEL: f64 = 0.9;
 
-/// Values of each parameter at which the objective is profiled (evenly over its bounds).
-pub const GRID: usize = 9;
+/// Values of each parameter at which the objective is profiled (evenly over its bounds): 13,
+/// so that an interval of the fit and its two rejected neighbours (2/12 of the bounds) is
+/// narrower than [`PINNED_WIDTH`].
+pub const GRID: usize = 13;
 
 /// Fewest panel-noise seeds the intervals use: pseudo-rigs need other seeds to be scored on.
 pub const MIN_SEEDS: usize = 4;
@@ -262,8 +270,8 @@ pub(super) fn quantile(v: &[f64], level: f64) -> f64 {
     s[rank - 1]
 }
 
-/// From the lowest to the highest value whose rise is within `threshold`, each end reaching on
-/// towards its rejected neighbour to where the rise, linear between them, crosses it.
+/// From the last rejected value below the lowest value whose rise is within `threshold` to
+/// the first rejected value above the highest (the bounds where nothing is rejected beyond).
 fn accepted_span(values: &[f64], rise: &[f64], threshold: f64) -> (f64, f64) {
     let inside: Vec<usize> = (0..values.len())
         .filter(|&g| rise[g] <= threshold)
@@ -271,21 +279,10 @@ fn accepted_span(values: &[f64], rise: &[f64], threshold: f64) -> (f64, f64) {
     let (Some(&first), Some(&last)) = (inside.first(), inside.last()) else {
         return (values[0], values[values.len() - 1]);
     };
-    let cross = |a: usize, b: usize| {
-        let t = ((threshold - rise[a]) / (rise[b] - rise[a])).clamp(0.0, 1.0);
-        values[a] + t * (values[b] - values[a])
-    };
-    let lo = if first == 0 {
-        values[0]
-    } else {
-        cross(first, first - 1)
-    };
-    let hi = if last + 1 == values.len() {
-        values[last]
-    } else {
-        cross(last, last + 1)
-    };
-    (lo, hi)
+    (
+        values[first.saturating_sub(1)],
+        values[(last + 1).min(values.len() - 1)],
+    )
 }
 
 #[cfg(test)]
@@ -293,16 +290,20 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_span_reaches_to_the_threshold_crossings() {
-        let v = [0.0, 1.0, 2.0, 3.0, 4.0];
-        let rise = [4.0, 1.0, 0.0, 0.5, 2.5];
-        // Inside: 1, 2, 3. Lower crossing between 0 (4.0) and 1 (1.0) at rise 2: 2/3 of the
-        // way from 1 back to 0; upper between 3 (0.5) and 4 (2.5) at rise 2: 3/4 of the way.
-        let (lo, hi) = accepted_span(&v, &rise, 2.0);
-        assert!((lo - (1.0 - 1.0 / 3.0)).abs() < 1e-12, "{lo}");
-        assert!((hi - 3.75).abs() < 1e-12, "{hi}");
+    fn the_span_reaches_to_the_rejected_neighbours() {
+        let v = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0];
+        let rise = [4.0, 3.0, 0.0, 0.5, 2.5, 6.0];
+        // Inside: 2, 3; the rejected neighbours 1 and 4 end the interval.
+        assert_eq!(accepted_span(&v, &rise, 2.0), (1.0, 4.0));
+        // Only the minimum inside (a threshold of 0): still one step each side.
+        assert_eq!(accepted_span(&v, &rise, 0.0), (1.0, 3.0));
+        // Inside up to a bound: the bound.
+        assert_eq!(
+            accepted_span(&v, &[0.0, 1.0, 3.0, 4.0, 5.0, 6.0], 1.5),
+            (0.0, 2.0)
+        );
         // Everything inside: the bounds.
-        assert_eq!(accepted_span(&v, &rise, 10.0), (0.0, 4.0));
+        assert_eq!(accepted_span(&v, &rise, 10.0), (0.0, 5.0));
     }
 
     #[test]
