@@ -179,11 +179,12 @@ fn a_small_fit_writes_a_plant_file_the_other_commands_accept() {
         );
     }
     // 2 particles × (1 + 1) iterations + the best point again + a profile of up to 2 × 2
-    // (a parameter at a bound is profiled on one side) + the intervals' 9 values per
+    // (a parameter at a bound is profiled on one side) + the intervals' GRID values per
     // parameter and the fit.
     let evaluations = a["evaluations"].as_u64().unwrap();
+    let fixed = 4 + 1 + 2 * ballplate_lab::calibrate::interval::GRID as u64 + 1;
     assert!(
-        (26..=28).contains(&evaluations),
+        (fixed + 2..=fixed + 4).contains(&evaluations),
         "{evaluations} evaluations"
     );
     // Every fitted key has a 90 % interval within its bounds (around the profile's minimum,
