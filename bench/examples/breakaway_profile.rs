@@ -11,7 +11,7 @@
 //! ```
 //!
 //! Prints one Markdown row per ratio: J per seed, the mean, and the mean paired difference to
-//! ratio 1 with its standard error.
+//! ratio 1 with its standard error (list ratio 1 first to get them).
 
 use ballplate_lab::calibrate::{self, Calibration};
 use ballplate_lab::overrides::{self, Override};
@@ -56,26 +56,24 @@ fn main() {
         x[ratio_index] = ratio;
         let e = calibrate::objective::evaluate(&cal, &x).unwrap_or_else(|e| panic!("{e}"));
         let per_seed: Vec<String> = e.per_seed.iter().map(|j| format!("{j:.4}")).collect();
-        let reference = reference.get_or_insert_with(|| {
-            if ratio == 1.0 {
-                e.per_seed.clone()
-            } else {
-                Vec::new()
+        if ratio == 1.0 {
+            reference = Some(e.per_seed.clone());
+        }
+        let (diff, se) = match &reference {
+            Some(reference) => {
+                let d: Vec<f64> = e
+                    .per_seed
+                    .iter()
+                    .zip(reference)
+                    .map(|(a, b)| a - b)
+                    .collect();
+                let n = d.len() as f64;
+                let mean = d.iter().sum::<f64>() / n;
+                let var = d.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
+                (format!("{mean:+.4}"), format!("{:.4}", (var / n).sqrt()))
             }
-        });
-        let (diff, se) = if reference.len() == e.per_seed.len() {
-            let d: Vec<f64> = e
-                .per_seed
-                .iter()
-                .zip(reference.iter())
-                .map(|(a, b)| a - b)
-                .collect();
-            let n = d.len() as f64;
-            let mean = d.iter().sum::<f64>() / n;
-            let var = d.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
-            (format!("{mean:+.4}"), format!("{:.4}", (var / n).sqrt()))
-        } else {
-            ("–".into(), "–".into())
+            // Ratio 1 not (yet) measured: nothing to pair with.
+            None => ("–".into(), "–".into()),
         };
         println!(
             "| {ratio} | {} | {:.4} | {diff} | {se} |",

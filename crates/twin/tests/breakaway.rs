@@ -89,6 +89,17 @@ fn ramp(p: &PlantParams) -> Ramp {
     panic!("the ball never broke away (last tan Φ held {held})");
 }
 
+/// The ball held on every level below `mu_s` and went on the first above it: μ_s lies between
+/// two tilts one step of the servo apart.
+fn assert_breaks_at(r: &Ramp, mu_s: f64, what: &str) {
+    assert!(
+        r.held < mu_s && r.broke > mu_s,
+        "{what}, μ_s {mu_s}: held {} broke {}",
+        r.held,
+        r.broke
+    );
+}
+
 /// The ramp's tilt resolution: one tick of x arm in tan Φ (eq. 11, small angles).
 fn resolution(p: &PlantParams) -> f64 {
     p.linkage.arm_m / p.linkage.rod_x_m * (0.1f64).to_radians()
@@ -106,14 +117,7 @@ fn servo_ramp_breaks_the_ball_away_at_mu_s() {
                  broke at {:.5} (μ_s {mu_s}); travel while held {:.2e} m",
                 r.held, r.broke, r.held_travel
             );
-            // The ball holds on every level below μ_s and goes on the first above it: μ_s lies
-            // between two tilts one step of the servo apart.
-            assert!(
-                r.held < mu_s && r.broke > mu_s,
-                "dead band {deadband_us}, μ_s {mu_s}: held {} broke {}",
-                r.held,
-                r.broke
-            );
+            assert_breaks_at(&r, mu_s, &format!("dead band {deadband_us}"));
             // A dead-banded servo starts only once the target is more than half the band
             // away, then goes all the way: it moves in jumps of ⌊band/2⌋ + 1 ticks.
             let jump = (0.5 * deadband_us).floor() + 1.0;
@@ -145,22 +149,12 @@ fn the_breakaway_ratio_scales_with_the_rolling_resistance() {
     absolute.ball.static_rolling_resistance = Some(by_ratio.ball.breakaway_resistance());
     let (r, a) = (ramp(&by_ratio), ramp(&absolute));
     assert_eq!((r.held, r.broke), (a.held, a.broke));
-    assert!(
-        r.held < 0.003 && r.broke > 0.003,
-        "held {} broke {}",
-        r.held,
-        r.broke
-    );
+    assert_breaks_at(&r, 0.003, "ratio 3 of μ_r 0.001");
 
     let mut rougher = by_ratio.clone();
     rougher.ball.rolling_resistance = 0.0015;
     let rough = ramp(&rougher);
-    assert!(
-        rough.held < 0.0045 && rough.broke > 0.0045,
-        "μ_r 0.0015 × 3: held {} broke {}",
-        rough.held,
-        rough.broke
-    );
+    assert_breaks_at(&rough, 0.0045, "ratio 3 of μ_r 0.0015");
     // An absolute μ_s takes precedence over the ratio.
     let mut both = rougher.clone();
     both.ball.static_rolling_resistance = Some(0.0015);
