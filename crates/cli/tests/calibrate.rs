@@ -36,6 +36,12 @@ const TARGET: &str = "[[target]]\nscene = \"scene.toml\"\nmetric = \"ise.x\"\nva
 fn bad_calibration_files_fail_in_one_line_before_running() {
     let d = scratch("bad");
     let csv_bad = write(&d, "other.csv", "time,x,y\n0,1,2\n");
+    // A scene that `check` refuses: a negative duration.
+    write(
+        &d,
+        "bad_scene.toml",
+        &SCENE.replace("duration_s = 2.0", "duration_s = -2.0"),
+    );
     let cases: Vec<(String, String, Vec<&str>)> = vec![
         (
             FIT.replace("viscous_rolling_s", "viscous_rolling"),
@@ -102,6 +108,26 @@ fn bad_calibration_files_fail_in_one_line_before_running() {
             TARGET.into(),
             vec!["objective.seeds", "1..=64", "got 0"],
         ),
+        (
+            FIT.into(),
+            format!("{TARGET}[[prediction]]\nscene = \"absent.toml\"\nmetrics = [\"ise\"]\n"),
+            vec!["prediction[0]", "absent.toml", "cannot read"],
+        ),
+        (
+            FIT.into(),
+            format!("{TARGET}[[prediction]]\nscene = \"bad_scene.toml\"\nmetrics = [\"ise\"]\n"),
+            vec!["prediction[0]", "bad_scene.toml", "duration_s"],
+        ),
+        (
+            FIT.into(),
+            format!("{TARGET}[[prediction]]\nscene = \"scene.toml\"\nmetrics = [\"ise.z\"]\n"),
+            vec!["prediction[0]", "ise.z"],
+        ),
+        (
+            FIT.into(),
+            format!("{TARGET}[[prediction]]\nscene = \"scene.toml\"\nmetrics = []\n"),
+            vec!["prediction[0]", "at least one metric"],
+        ),
         (String::new(), TARGET.into(), vec!["[[fit]]"]),
         (FIT.into(), String::new(), vec!["[[target]]"]),
         (
@@ -141,7 +167,8 @@ fn a_small_fit_writes_a_plant_file_the_other_commands_accept() {
             "{FIT}\n[[fit]]\nkey = \"plant.plate.level_error_rad[1]\"\nmin = -0.002\nmax = 0.002\n"
         ),
         &format!(
-            "{TARGET}\n[[target]]\nscene = \"scene.toml\"\nmetric = \"settles.x\"\nvalue = true\nweight = 0.0\n"
+            "{TARGET}\n[[target]]\nscene = \"scene.toml\"\nmetric = \"settles.x\"\nvalue = true\nweight = 0.0\n\
+             [[prediction]]\nscene = \"scene.toml\"\nmetrics = [\"settles.x\", \"ise\"]\n"
         ),
     );
     let run = |seed: &str, out: &Path| {
@@ -216,6 +243,26 @@ fn a_small_fit_writes_a_plant_file_the_other_commands_accept() {
         "{predicted}"
     );
     assert_eq!(a["held_out_inside_prediction"]["of"], 1);
+    // A [[prediction]] scene runs on the same plausible plants and seeds: its settles.x is
+    // the held-out target's prediction, share for share; it has no observation to hold.
+    let scene_predictions = a["predictions"].as_array().unwrap();
+    assert_eq!(scene_predictions.len(), 2, "{scene_predictions:?}");
+    assert_eq!(scene_predictions[0]["metric"], "settles.x");
+    assert_eq!(
+        scene_predictions[0]["predicted"]["share_true"],
+        predicted["share_true"]
+    );
+    assert_eq!(scene_predictions[0]["predicted"]["runs"], predicted["runs"]);
+    assert!(
+        scene_predictions[0]["predicted"]
+            .get("holds_observed")
+            .is_none()
+    );
+    let ise = &scene_predictions[1]["predicted"]["range"];
+    assert!(
+        ise[0].as_f64().unwrap() <= ise[1].as_f64().unwrap(),
+        "{ise}"
+    );
     assert!(a["sensitivity"]["plant.ball.viscous_rolling_s"].is_number());
 
     let plant = d.join("a").join("plant.toml");
@@ -290,10 +337,13 @@ fn suggest_ranks_the_experiment_that_decides_the_widest_interval_first() {
         "lqr2_hold.toml",
         "duration_s = 4.0\n[controller]\npreset = \"lqr2\"\n[setpoints]\nkind = \"steps\"\nsteps = [{ t_s = 0.0, x_mm = 0.0, y_mm = 0.0 }]\n",
     );
+    // Two periods (0.1 s): under a 2 mrad lean the ball rolls (5/7) g Φ t²/2 ≈ 0.02 mm, below
+    // the filtered panel noise, so this run cannot tell the lean. (At 0.3 s it rolls 0.6 mm,
+    // which the filtered positions do show: that run decides the lean about as well.)
     write(
         &d,
         "short.toml",
-        "duration_s = 0.3\n[controller]\npreset = \"mpc3\"\n[setpoints]\nkind = \"steps\"\nsteps = [{ t_s = 0.0, x_mm = 0.0, y_mm = 0.0 }]\n",
+        "duration_s = 0.1\n[controller]\npreset = \"mpc3\"\n[setpoints]\nkind = \"steps\"\nsteps = [{ t_s = 0.0, x_mm = 0.0, y_mm = 0.0 }]\n",
     );
     let cal = calibration(
         &d,

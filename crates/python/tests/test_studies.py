@@ -159,6 +159,8 @@ def test_calibrate_equals_the_command_line(tmp_path):
         assert key in c.json
     assert c.fitted == want["fitted"] and c.objective == want["objective"]
     assert c.sensitivity == want["sensitivity"]
+    assert c.predictions == want["predictions"]
+    assert [p["metric"] for p in c.predictions] == ["ise"]
     for name in ["plant.toml", "report.md", "report.json"]:
         assert (tmp_path / "py" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes()
     assert c.report_md == (tmp_path / "cli" / "report.md").read_text()

@@ -26,6 +26,10 @@
 //! [[candidate]]                           # an experiment not yet run on the rig, for --suggest
 //! scene = "lqr2_lean_probe.toml"         # relative to this file
 //!
+//! [[prediction]]                          # a scene not run on the rig: the report predicts it
+//! scene = "../paper/fig12_lqr3.toml"     # relative to this file
+//! metrics = ["ise", "settles.x"]         # as for [[target]]
+//!
 //! [[trajectory]]
 //! scene = "step_run.toml"
 //! csv = "rig_step_run.csv"               # ballplate's run CSV schema
@@ -65,6 +69,19 @@ pub(crate) struct RawFile {
     /// Experiments not yet run on the rig, ranked by `--suggest`.
     #[serde(default)]
     candidate: Vec<RawCandidate>,
+    /// Scenes not run on the rig whose metrics the report predicts, with their spread.
+    #[serde(default)]
+    prediction: Vec<RawPrediction>,
+}
+
+/// A scene whose metrics the plausible plants predict.
+#[derive(Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+struct RawPrediction {
+    /// Its scene, relative to this file.
+    scene: PathBuf,
+    /// The metrics to predict, named as a `[[target]]`'s (`ise`, `settles.x`, …).
+    metrics: Vec<String>,
 }
 
 /// An experiment one could run next.
@@ -256,6 +273,15 @@ pub struct SceneSource {
     pub scene: Scene,
 }
 
+/// A scene not run on the rig, and the metrics the report predicts for it.
+#[derive(Clone, Debug)]
+pub struct PredictionScene {
+    /// The scene.
+    pub source: SceneSource,
+    /// The metrics, each with its name as the file gives it.
+    pub metrics: Vec<(String, Metric)>,
+}
+
 /// A loaded, checked calibration.
 #[derive(Clone, Debug)]
 pub struct Calibration {
@@ -279,6 +305,8 @@ pub struct Calibration {
     pub trajectories: Vec<Trajectory>,
     /// Experiments not yet run on the rig (`[[candidate]]`), for `--suggest`.
     pub candidates: Vec<SceneSource>,
+    /// Scenes whose metrics the report predicts (`[[prediction]]`).
+    pub predictions: Vec<PredictionScene>,
     /// Applied to every scene before the fit (`--plant`, `--set`).
     pub base: Vec<Override>,
 }
@@ -340,6 +368,7 @@ impl Calibration {
             targets: Vec::new(),
             trajectories: Vec::new(),
             candidates: Vec::new(),
+            predictions: Vec::new(),
             base: base.to_vec(),
         };
         for t in &raw.target {
@@ -349,16 +378,25 @@ impl Calibration {
             cal.scene_index(dir, &t.scene)?;
         }
         for (i, c) in raw.candidate.iter().enumerate() {
-            let path = dir.join(&c.scene);
-            let text = std::fs::read_to_string(&path).map_err(|e| {
-                err(format!(
-                    "candidate[{i}]: scene {}: cannot read it: {e}",
-                    path.display()
-                ))
-            })?;
-            let scene = overrides::parse_scene(&text, &path, &cal.base)
-                .map_err(|e| err(format!("candidate[{i}]: {}", e.0)))?;
-            cal.candidates.push(SceneSource { path, text, scene });
+            let source =
+                entry_scene(dir, &c.scene, &format!("candidate[{i}]"), &cal.base).map_err(err)?;
+            cal.candidates.push(source);
+        }
+        for (i, p) in raw.prediction.iter().enumerate() {
+            let name = format!("prediction[{i}]");
+            let source = entry_scene(dir, &p.scene, &name, &cal.base).map_err(err)?;
+            if p.metrics.is_empty() {
+                return Err(err(format!(
+                    "{name}: metrics must name at least one metric"
+                )));
+            }
+            let metrics = p
+                .metrics
+                .iter()
+                .map(|m| Metric::parse(m).map(|metric| (m.clone(), metric)))
+                .collect::<Result<_, _>>()
+                .map_err(|m| err(format!("{name}: {m}")))?;
+            cal.predictions.push(PredictionScene { source, metrics });
         }
 
         for (i, f) in raw.fit.iter().enumerate() {
@@ -395,7 +433,8 @@ impl Calibration {
             for (bound, value) in [("min", f.min), ("max", f.max)] {
                 let mut o = cal.base.clone();
                 o.extend(fit_overrides(std::slice::from_ref(f), &[value]));
-                for s in cal.scenes.iter().chain(&cal.candidates) {
+                let predicted = cal.predictions.iter().map(|p| &p.source);
+                for s in cal.scenes.iter().chain(&cal.candidates).chain(predicted) {
                     overrides::parse_scene(&s.text, &s.path, &o).map_err(|e| {
                         err(format!(
                             "fit[{i}] (key {}): {bound} = {value} is not a valid value: {}",
@@ -496,6 +535,22 @@ impl Calibration {
         o.extend(fit_overrides(&self.fit, x));
         overrides::parse_scene(&s.text, &s.path, &o)
     }
+}
+
+/// The scene of entry `name` (`candidate[0]`, …) at `rel` from the file's folder `dir`, read
+/// and checked with the `base` overrides; the error names the entry.
+fn entry_scene(
+    dir: &Path,
+    rel: &Path,
+    name: &str,
+    base: &[Override],
+) -> Result<SceneSource, String> {
+    let path = dir.join(rel);
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| format!("{name}: scene {}: cannot read it: {e}", path.display()))?;
+    let scene =
+        overrides::parse_scene(&text, &path, base).map_err(|e| format!("{name}: {}", e.0))?;
+    Ok(SceneSource { path, text, scene })
 }
 
 fn check_weight(w: f64) -> Result<(), String> {

@@ -3,14 +3,25 @@
 //!
 //! For parameter i, J(v) is measured at [`GRID`] values across its bounds and at the fit (the
 //! other parameters at the fit), each on the same K seeds ([`seeds`]). Where the rise
-//! J(v) − minᵥ J stays within what noise alone gives, v is as plausible as the fit.
+//! J(v) − min J stays within what noise alone gives, v is as plausible as the fit. The minimum
+//! is over every candidate evaluated (every parameter's grid and the fit), as the fit is the
+//! best plant in all the parameters at once.
 //!
 //! What noise alone gives comes from pseudo-rigs: the fit's own run on seed p stands in for a
-//! rig whose truth is the fit, and is scored against the other seeds' runs of each v. Its
-//! rise at its own truth, r_p = J_p(fit) − minᵥ J_p(v), is what a rig of this noise shows at
-//! its true value. The threshold is the 90 % quantile of r_p over the seeds — with fewer than
-//! ten seeds the largest of them, which errs wide. This is a likelihood-ratio style confidence
-//! set whose statistic's null distribution is estimated by a parametric bootstrap at the fit.
+//! rig whose truth is the fit, and every candidate is scored against it on the other seeds'
+//! runs. Its rise at its own truth, r_p = J_p(fit) − min J_p over the same candidates, is what
+//! a rig of this noise shows at its true value. The threshold is the 90 % quantile of r_p over
+//! the seeds — with fewer than ten seeds the largest of them, which errs wide. This is a
+//! likelihood-ratio style confidence set whose statistic's null distribution is estimated by a
+//! parametric bootstrap at the fit. Taking the minimum over all the parameters' candidates,
+//! not over one parameter's, is the joint statistic (as a χ² with d degrees of freedom against
+//! one): more candidates find more of the noise to fit, so the threshold, and the interval,
+//! grow with the number of parameters fitted together. In the coverage study
+//! (`bench/README.md`, two parameters) 26 of 40 intervals held the truth with one parameter's
+//! minimum and the trajectory cost of before (which favoured plants whose runs vary less), 39
+//! of 40 with the new cost alone, and 40 of 40 with the joint minimum too, at a third more
+//! width: kept, since the slice's minimum understates a fit's freedom more the more
+//! parameters it has.
 //!
 //! When the twin cannot reproduce the observations (the objective at the fit is well above
 //! what noise alone leaves at the truth, the pseudo-rigs' J_p(fit)), the misfit, not the
@@ -101,14 +112,18 @@ pub struct Prediction {
     pub share_true: Option<f64>,
     /// The observation is among what the plausible runs predict: a number within the range
     /// (or, never given, when at least 1 − [`LEVEL`] of the runs cannot give it either); a
-    /// flag whose observed value at least 1 − [`LEVEL`] of the runs show.
-    pub holds_observed: bool,
+    /// flag whose observed value at least 1 − [`LEVEL`] of the runs show. `None` for a scene
+    /// not run on the rig (`[[prediction]]`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub holds_observed: Option<bool>,
     /// Plausible runs behind the prediction (plants × seeds).
     pub runs: usize,
 }
 
 impl Prediction {
-    fn of(measured: &[Measured], observed: Observed) -> Prediction {
+    /// What `measured` (one metric over the plausible runs) predicts, and whether `observed`,
+    /// when there is an observation, is inside.
+    pub fn of(measured: &[Measured], observed: Option<Observed>) -> Prediction {
         let n = measured.len().max(1) as f64;
         let tail = 1.0 - LEVEL;
         let numbers: Vec<f64> = measured
@@ -138,12 +153,11 @@ impl Prediction {
         });
         let share_true = (!flags.is_empty())
             .then(|| flags.iter().filter(|b| **b).count() as f64 / flags.len() as f64);
-        let holds_observed = match (observed, range, share_true) {
+        let holds_observed = observed.map(|o| match (o, range, share_true) {
             (Observed::Flag(b), _, Some(s)) => (if b { s } else { 1.0 - s }) >= tail - 1e-12,
             (Observed::Number(o), Some([lo, hi]), _) => lo <= o && o <= hi,
-            (Observed::Number(_), None, _) => false,
             _ => false,
-        };
+        });
         Prediction {
             range,
             undefined,
@@ -154,14 +168,25 @@ impl Prediction {
     }
 }
 
-/// The intervals of every fitted parameter around the fitted `values`, and what the plausible
-/// runs predict for every target.
+/// The intervals of every fitted parameter around the fitted `values`.
+pub struct Assessment {
+    /// One per fitted parameter, in the file's order.
+    pub intervals: Vec<Interval>,
+    /// What the plausible runs predict for every target, in the file's order.
+    pub predictions: Vec<Prediction>,
+    /// The plausible plants (the fitted values, then every accepted profile value with the
+    /// others at the fit), each as the values of the file's `[[fit]]`.
+    pub plausible: Vec<Vec<f64>>,
+}
+
+/// The intervals of every fitted parameter around the fitted `values`, what the plausible
+/// runs predict for every target, and the plausible plants.
 pub fn intervals(
     cal: &Calibration,
     values: &[f64],
     names: &[String],
     tick: &super::Tick<'_>,
-) -> Result<(Vec<Interval>, Vec<Prediction>), String> {
+) -> Result<Assessment, String> {
     let k = seeds(cal);
     tick()?;
     let at_fit = objective::simulate(cal, values, k)?;
@@ -182,50 +207,63 @@ pub fn intervals(
             objective::simulate(cal, &x, k)
         })
         .collect::<Result<_, _>>()?;
-    let mut plausible: Vec<&Sims> = vec![&at_fit];
+    // Every candidate plant evaluated: the grid of every parameter, then the fit.
+    let candidates: Vec<&Sims> = grid.iter().chain(std::iter::once(&at_fit)).collect();
+    let fit_index = candidates.len() - 1;
+    let rig: Vec<f64> = candidates
+        .par_iter()
+        .map(|s| objective::objective_over(cal, s, 0..k, Rig::File))
+        .collect();
+    let min = rig.iter().copied().fold(f64::INFINITY, f64::min);
+    // Pseudo-rig p: the fit's run on seed p, every candidate scored on the other seeds. Its
+    // rise at its own truth is over the best of all candidates, as the rig's is over the best
+    // plant the fit found in all the parameters at once.
+    let pseudo: Vec<(f64, f64)> = (0..k)
+        .into_par_iter()
+        .map(|p| {
+            let j: Vec<f64> = candidates
+                .iter()
+                .map(|s| {
+                    objective::objective_over(
+                        cal,
+                        s,
+                        (0..k).filter(|&q| q != p),
+                        Rig::Pseudo(&at_fit, p),
+                    )
+                })
+                .collect();
+            let at_truth = j[fit_index];
+            (
+                at_truth,
+                at_truth - j.iter().copied().fold(f64::INFINITY, f64::min),
+            )
+        })
+        .collect();
+    let noise_floor = pseudo.iter().map(|(j, _)| j).sum::<f64>() / k as f64;
+    let rise_at_truth: Vec<f64> = pseudo.iter().map(|(_, r)| *r).collect();
+    let misfit = if noise_floor > 0.0 {
+        (rig[fit_index] / noise_floor).max(1.0)
+    } else {
+        1.0
+    };
+    let threshold = quantile(&rise_at_truth, LEVEL) * misfit;
+    // Indices into `candidates`, the fit first.
+    let mut plausible: Vec<usize> = vec![fit_index];
     let intervals = cal
         .fit
         .iter()
         .enumerate()
         .map(|(i, f)| {
             // The profile's points in order of value, the fit among them.
-            let mut profile: Vec<(f64, &Sims)> = points
+            let mut profile: Vec<(f64, usize)> = points
                 .iter()
-                .zip(&grid)
-                .filter(|((j, _), _)| *j == i)
-                .map(|((_, v), s)| (*v, s))
+                .enumerate()
+                .filter(|(_, (j, _))| *j == i)
+                .map(|(g, (_, v))| (*v, g))
                 .collect();
-            profile.push((values[i], &at_fit));
+            profile.push((values[i], fit_index));
             profile.sort_by(|a, b| a.0.total_cmp(&b.0));
-            let rig: Vec<f64> = profile
-                .iter()
-                .map(|(_, s)| objective::objective_over(cal, s, 0..k, Rig::File))
-                .collect();
-            let mut noise_floor = 0.0;
-            let rise_at_truth: Vec<f64> = (0..k)
-                .map(|p| {
-                    let pseudo = Rig::Pseudo(&at_fit, p);
-                    let j: Vec<f64> = profile
-                        .iter()
-                        .map(|(_, s)| {
-                            objective::objective_over(cal, s, (0..k).filter(|&q| q != p), pseudo)
-                        })
-                        .collect();
-                    let at_truth =
-                        objective::objective_over(cal, &at_fit, (0..k).filter(|&q| q != p), pseudo);
-                    noise_floor += at_truth / k as f64;
-                    at_truth - j.iter().copied().fold(f64::INFINITY, f64::min)
-                })
-                .collect();
-            let at_fit_rig = objective::objective_over(cal, &at_fit, 0..k, Rig::File);
-            let misfit = if noise_floor > 0.0 {
-                (at_fit_rig / noise_floor).max(1.0)
-            } else {
-                1.0
-            };
-            let threshold = quantile(&rise_at_truth, LEVEL) * misfit;
-            let min = rig.iter().copied().fold(f64::INFINITY, f64::min);
-            let rise: Vec<f64> = rig.iter().map(|j| j - min).collect();
+            let rise: Vec<f64> = profile.iter().map(|(_, g)| rig[*g] - min).collect();
             let values: Vec<f64> = profile.iter().map(|(v, _)| *v).collect();
             let (lo, hi) = accepted_span(&values, &rise, threshold);
             let width = (hi - lo) / f.range();
@@ -233,8 +271,8 @@ pub fn intervals(
                 profile
                     .iter()
                     .zip(&rise)
-                    .filter(|((_, s), r)| **r <= threshold && !std::ptr::eq(*s, &at_fit))
-                    .map(|((_, s), _)| *s),
+                    .filter(|((_, g), r)| **r <= threshold && *g != fit_index)
+                    .map(|((_, g), _)| *g),
             );
             Interval {
                 key: names[i].clone(),
@@ -253,12 +291,29 @@ pub fn intervals(
         .iter()
         .enumerate()
         .map(|(t, target)| {
-            let measured: Vec<Measured> =
-                plausible.iter().flat_map(|s| s.measured(cal, t)).collect();
-            Prediction::of(&measured, target.observed)
+            let measured: Vec<Measured> = plausible
+                .iter()
+                .flat_map(|&g| candidates[g].measured(cal, t))
+                .collect();
+            Prediction::of(&measured, Some(target.observed))
         })
         .collect();
-    Ok((intervals, predictions))
+    let plausible = plausible
+        .iter()
+        .map(|&g| {
+            let mut x = values.to_vec();
+            if g != fit_index {
+                let (i, v) = points[g];
+                x[i] = v;
+            }
+            x
+        })
+        .collect();
+    Ok(Assessment {
+        intervals,
+        predictions,
+        plausible,
+    })
 }
 
 /// The `level` quantile of `v` by the nearest-rank rule (the largest value when there are too
@@ -311,21 +366,31 @@ mod tests {
         let n = |v: f64| Measured::Number(Some(v));
         let p = Prediction::of(
             &[n(3.0), n(1.0), Measured::Number(None), n(2.0)],
-            Observed::Number(2.5),
+            Some(Observed::Number(2.5)),
         );
         assert_eq!(p.range, Some([1.0, 3.0]));
         assert_eq!(p.undefined, 0.25);
-        assert!(p.holds_observed);
-        assert!(!Prediction::of(&[n(3.0), n(1.0)], Observed::Number(3.5)).holds_observed);
+        assert_eq!(p.holds_observed, Some(true));
+        assert_eq!(
+            Prediction::of(&[n(3.0), n(1.0)], Some(Observed::Number(3.5))).holds_observed,
+            Some(false)
+        );
         // A flag: inside when at least 10 % of the runs show the observed value.
         let flags = |t: usize, of: usize| -> Vec<Measured> {
             (0..of).map(|i| Measured::Flag(i < t)).collect()
         };
-        let p = Prediction::of(&flags(1, 10), Observed::Flag(true));
+        let p = Prediction::of(&flags(1, 10), Some(Observed::Flag(true)));
         assert_eq!(p.share_true, Some(0.1));
-        assert!(p.holds_observed);
-        assert!(!Prediction::of(&flags(0, 10), Observed::Flag(true)).holds_observed);
-        assert!(!Prediction::of(&flags(10, 10), Observed::Flag(false)).holds_observed);
+        assert_eq!(p.holds_observed, Some(true));
+        assert_eq!(
+            Prediction::of(&flags(0, 10), Some(Observed::Flag(true))).holds_observed,
+            Some(false)
+        );
+        assert_eq!(Prediction::of(&flags(0, 10), None).holds_observed, None);
+        assert_eq!(
+            Prediction::of(&flags(10, 10), Some(Observed::Flag(false))).holds_observed,
+            Some(false)
+        );
     }
 
     #[test]

@@ -2,14 +2,16 @@
 //! keys with physical bounds and the observations — metric targets ([`metric`]) and recorded
 //! trajectories ([`trajectory`]); the objective ([`objective`]) runs every scene on the same
 //! plant; a particle swarm (`optimise`) searches the bounds; a profile around the best
-//! point shows which parameters the data pins down ([`Sensitivity`]); [`report`] writes the
-//! fitted plant as a scene fragment and the report.
+//! point shows which parameters the data pins down ([`Sensitivity`]); [`interval`] gives each
+//! a 90 % interval and the plausible plants, on which [`predict`] runs the scenes not yet run
+//! on the rig; [`report`] writes the fitted plant as a scene fragment and the report.
 
 pub mod file;
 pub mod interval;
 pub mod metric;
 pub mod objective;
 mod optimise;
+pub mod predict;
 pub mod report;
 pub mod suggest;
 pub mod trajectory;
@@ -64,6 +66,8 @@ pub struct Fit {
     pub intervals: Vec<Interval>,
     /// What the plausible plants predict for each target, in the file's order.
     pub predictions: Vec<interval::Prediction>,
+    /// What they predict for the metrics of every `[[prediction]]` scene.
+    pub scene_predictions: Vec<predict::ScenePrediction>,
     /// The seed of the swarm.
     pub seed: u64,
     /// The values came from a search (false: given, [`assess`]).
@@ -224,7 +228,12 @@ fn assess_values(
         .collect::<Result<_, String>>()?;
     let f0 = best.objective;
     let names = file::fit_names(&cal.fit);
-    let (intervals, predictions) = interval::intervals(cal, &values, &names, tick)?;
+    let interval::Assessment {
+        intervals,
+        predictions,
+        plausible,
+    } = interval::intervals(cal, &values, &names, tick)?;
+    let scene_predictions = predict::predict(cal, &plausible)?;
     let sensitivity = cal
         .fit
         .iter()
@@ -262,6 +271,7 @@ fn assess_values(
         sensitivity,
         intervals,
         predictions,
+        scene_predictions,
         seed,
         searched: searched.is_some(),
     })

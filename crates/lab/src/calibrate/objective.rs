@@ -5,9 +5,11 @@
 //! J = (1/K) Σₖ Jₖ,  Jₖ = Σ wᵢ cᵢₖ / Σ wᵢ
 //!
 //! over the metric targets (cᵢₖ from [`super::metric`]: a factor e off or a wrong flag costs 1)
-//! and the trajectories (cᵢₖ = the mean over both axes of the normalised squared error of the
-//! filtered positions, [`super::trajectory`]). Held-out observations (weight 0) are measured
-//! but do not count.
+//! and the trajectories (cᵢₖ from [`Recorded::cost`]: the normalised squared error of the
+//! filtered positions, mean over both axes, less half its mean distance to the other seeds'
+//! runs, so that the mean over k is the error of the plant's mean run and does not favour
+//! plants whose runs vary less). Held-out observations (weight 0) are measured but do not
+//! count.
 //!
 //! Why several seeds: the rig's run is one draw of its panel noise, which is never known, and
 //! a fit against one draw of the twin's follows that draw (the objective at the true plant
@@ -180,8 +182,9 @@ struct SeedScore {
     objective: f64,
 }
 
-/// Scores seed `k` of `sims` against `rig`.
-fn score(cal: &Calibration, sims: &Sims, k: usize, rig: Rig<'_>) -> SeedScore {
+/// Scores seed `k` of `sims` against `rig`, among the seeds `among` (which hold `k`) whose runs
+/// give a trajectory's spread across seeds ([`Recorded::cost`]).
+fn score(cal: &Calibration, sims: &Sims, k: usize, among: &[usize], rig: Rig<'_>) -> SeedScore {
     let runs = &sims.runs[k];
     let mut total = 0.0;
     let mut weights = 0.0;
@@ -216,15 +219,18 @@ fn score(cal: &Calibration, sims: &Sims, k: usize, rig: Rig<'_>) -> SeedScore {
     let mut trajectories = Vec::with_capacity(cal.trajectories.len());
     for t in &cal.trajectories {
         let j = sims.index(t.scene, t.seed);
-        let trace = &runs[j].1;
-        let err = match rig {
-            Rig::File => t.recorded.nmse(trace, sims.half[j]),
+        let traces: Vec<&[TraceRow]> = among
+            .iter()
+            .map(|&q| sims.runs[q][j].1.as_slice())
+            .collect();
+        let at = among.iter().position(|&q| q == k).unwrap_or(0);
+        let (err, cost) = match rig {
+            Rig::File => t.recorded.cost(&traces, at, sims.half[j]),
             Rig::Pseudo(p, q) => {
                 let seen = &p.runs[q][p.index(t.scene, t.seed)].1;
-                Recorded::of_trace(seen, t.recorded.t.len()).nmse(trace, sims.half[j])
+                Recorded::of_trace(seen, t.recorded.t.len()).cost(&traces, at, sims.half[j])
             }
         };
-        let cost = 0.5 * (err[0] + err[1]);
         total += t.weight * cost;
         weights += t.weight;
         trajectories.push((err, cost));
@@ -244,10 +250,12 @@ pub fn objective_over(
     ks: impl Iterator<Item = usize>,
     rig: Rig<'_>,
 ) -> f64 {
-    let (sum, n) = ks.fold((0.0, 0usize), |(s, n), k| {
-        (s + score(cal, sims, k, rig).objective, n + 1)
-    });
-    sum / n.max(1) as f64
+    let among: Vec<usize> = ks.collect();
+    let sum: f64 = among
+        .iter()
+        .map(|&k| score(cal, sims, k, &among, rig).objective)
+        .sum();
+    sum / among.len().max(1) as f64
 }
 
 /// Runs every scene the observations need on the plant `x`, on every seed, and scores them.
@@ -267,8 +275,9 @@ pub fn evaluation_of(cal: &Calibration, sims: Sims) -> Evaluation {
         trajectories: Vec::with_capacity(cal.trajectories.len()),
         runs: Vec::new(),
     };
+    let among: Vec<usize> = (0..sims.seeds()).collect();
     for k in 0..sims.seeds() {
-        let s = score(cal, &sims, k, Rig::File);
+        let s = score(cal, &sims, k, &among, Rig::File);
         for (n, (t, (measured, cost))) in cal.targets.iter().zip(s.targets).enumerate() {
             if k == 0 {
                 e.targets.push((measured, 0.0));

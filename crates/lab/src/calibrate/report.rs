@@ -134,6 +134,21 @@ pub struct Report {
     pub plant_toml: String,
     /// The file's candidate experiments ranked by `--suggest` (empty without it).
     pub suggestions: Vec<super::suggest::Suggestion>,
+    /// What the plausible plants predict for the `[[prediction]]` scenes, metric by metric.
+    pub predictions: Vec<super::predict::ScenePrediction>,
+}
+
+/// A prediction in words: a flag's share, or a number's range (and the share of runs that
+/// cannot give it).
+fn predicted_text(p: &super::interval::Prediction) -> String {
+    match (p.share_true, p.range) {
+        (Some(share), _) => format!("true on {:.0} %", 100.0 * share),
+        (None, Some([lo, hi])) if p.undefined > 0.0 => {
+            format!("{lo:.2} … {hi:.2}; none on {:.0} %", 100.0 * p.undefined)
+        }
+        (None, Some([lo, hi])) => format!("{lo:.2} … {hi:.2}"),
+        (None, None) => "none".into(),
+    }
 }
 
 fn json_of(v: Measured) -> serde_json::Value {
@@ -339,7 +354,7 @@ impl Report {
         let held_out_inside_prediction = Count {
             right: targets
                 .iter()
-                .filter(|t| t.held_out && t.predicted.holds_observed)
+                .filter(|t| t.held_out && t.predicted.holds_observed == Some(true))
                 .count(),
             of: targets.iter().filter(|t| t.held_out).count(),
         };
@@ -377,6 +392,7 @@ impl Report {
             paper_figures: paper_figures_observed(cal),
             plant_toml,
             suggestions: Vec::new(),
+            predictions: fit.scene_predictions.clone(),
         })
     }
 
@@ -548,14 +564,7 @@ impl Report {
                     other => other.to_string(),
                 };
                 let p = &t.predicted;
-                let predicted = match (p.share_true, p.range) {
-                    (Some(share), _) => format!("true on {:.0} %", 100.0 * share),
-                    (None, Some([lo, hi])) if p.undefined > 0.0 => {
-                        format!("{lo:.2} … {hi:.2}; none on {:.0} %", 100.0 * p.undefined)
-                    }
-                    (None, Some([lo, hi])) => format!("{lo:.2} … {hi:.2}"),
-                    (None, None) => "none".into(),
-                };
+                let predicted = predicted_text(p);
                 let _ = writeln!(
                     s,
                     "| {} | {} | {} | {} | {} | {:.3} | {predicted} | {} |",
@@ -565,7 +574,11 @@ impl Report {
                     v(&t.observed),
                     v(&t.measured),
                     t.cost,
-                    if p.holds_observed { "yes" } else { "no" }
+                    if p.holds_observed == Some(true) {
+                        "yes"
+                    } else {
+                        "no"
+                    }
                 );
             }
         }
@@ -579,6 +592,25 @@ impl Report {
                     s,
                     "| {} | {} | {:.4} | {:.4} |",
                     t.scene, t.csv, t.nmse[0], t.nmse[1]
+                );
+            }
+        }
+        if !self.predictions.is_empty() {
+            let _ = writeln!(
+                s,
+                "\n## Predictions (scenes not run on the rig)\n\nEach scene on every plausible \
+                 plant, each on the intervals' seeds: the range of a number, the share of runs \
+                 on which a flag holds.\n\n| scene | controller | metric | predicted | runs |\n|---|---|---|---|---|"
+            );
+            for p in &self.predictions {
+                let _ = writeln!(
+                    s,
+                    "| {} | {} | {} | {} | {} |",
+                    p.scene,
+                    p.controller.to_uppercase(),
+                    p.metric,
+                    predicted_text(&p.predicted),
+                    p.predicted.runs
                 );
             }
         }

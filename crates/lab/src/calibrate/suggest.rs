@@ -6,10 +6,10 @@
 //! values of that parameter (its accepted profile values, the others at the fit) and on the
 //! fit, each on the intervals' K seeds. The fit's run on seed p stands in for the rig's run of
 //! the candidate (a pseudo-rig, as for the intervals): scored against the other seeds' runs of
-//! every plausible value (the trajectory NMSE), a value stays plausible when its rise stays
-//! within the threshold that noise gives at the truth. The width those values span, as a
-//! share of the bounds and averaged over the pseudo-rigs, is what the interval would shrink to
-//! with that run's data alone; the smaller, the better the experiment.
+//! every plausible value (the objective's trajectory cost), a value stays plausible when its
+//! rise stays within the threshold that noise gives at the truth. The width those values span,
+//! as a share of the bounds and averaged over the pseudo-rigs, is what the interval would
+//! shrink to with that run's data alone; the smaller, the better the experiment.
 
 use super::file::{Calibration, SceneSource, fit_overrides};
 use super::interval::{self, Interval};
@@ -79,14 +79,14 @@ pub fn suggest(
                 .map(|p| {
                     let rig = Recorded::of_trace(&at_fit[p], periods);
                     let cost = |traces: &[Vec<TraceRow>]| {
-                        let c: Vec<f64> = (0..k)
+                        let among: Vec<&[TraceRow]> = (0..k)
                             .filter(|&q| q != p)
-                            .map(|q| {
-                                let e = rig.nmse(&traces[q], half);
-                                0.5 * (e[0] + e[1])
-                            })
+                            .map(|q| traces[q].as_slice())
                             .collect();
-                        c.iter().sum::<f64>() / c.len().max(1) as f64
+                        (0..among.len())
+                            .map(|q| rig.cost(&among, q, half).1)
+                            .sum::<f64>()
+                            / among.len().max(1) as f64
                     };
                     (others.iter().map(|(_, t)| cost(t)).collect(), cost(&at_fit))
                 })

@@ -226,6 +226,13 @@ class Calibration:
         return self.json.get("intervals")
 
     @property
+    def predictions(self) -> list[dict]:
+        """What the plausible plants predict for the file's ``[[prediction]]`` scenes, one
+        dict per metric: ``scene``, ``controller``, ``metric``, ``predicted`` (``range``,
+        ``share_true``, ``undefined``, ``runs``)."""
+        return self.json.get("predictions", [])
+
+    @property
     def plant_toml(self) -> str:
         """The fitted plant as a plant file (``--plant``, ``plant=``)."""
         return self.json["plant_toml"]
