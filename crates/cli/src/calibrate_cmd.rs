@@ -42,7 +42,10 @@ pub fn run(path: &Path, options: Options<'_>, base: &[Override]) -> Result<(), F
     // Refuse an unusable output folder (unwritable, full) before any physics runs.
     ready_dir(out)?;
 
-    let planned = calibrate::planned_evaluations(&cal);
+    let planned = match at {
+        Some(_) => calibrate::assessment_evaluations(&cal),
+        None => calibrate::planned_evaluations(&cal),
+    };
     let bar = ProgressBar::new(planned as u64);
     bar.set_style(
         ProgressStyle::with_template(
@@ -73,7 +76,7 @@ pub fn run(path: &Path, options: Options<'_>, base: &[Override]) -> Result<(), F
                 .map_err(|e| Failure::input(e.0))?;
             let values = calibrate::values_in(&cal, &overrides)
                 .map_err(|e| Failure::input(format!("{}: {e}", plant.display())))?;
-            calibrate::assess(&cal, values, jobs)
+            calibrate::assess_until(&cal, values, jobs, &progress, Some(&interrupt::STOP))
         }
         None => calibrate::calibrate_until(&cal, seed, jobs, &progress, Some(&interrupt::STOP)),
     }
@@ -90,6 +93,14 @@ pub fn run(path: &Path, options: Options<'_>, base: &[Override]) -> Result<(), F
     if suggest {
         report.suggestions = calibrate::suggest::suggest(&cal, &fit.values, &fit.intervals)
             .map_err(|e| Failure::other(format!("{}: {e}", path.display())))?;
+    }
+    // The ranking and the predictions do not stop half way: a stop asked for while they ran
+    // still writes nothing.
+    if interrupt::requested() {
+        return Err(interrupt::failure(format!(
+            "{}: nothing written",
+            path.display()
+        )));
     }
 
     report.write(out).map_err(Failure::from)?;

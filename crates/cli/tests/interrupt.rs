@@ -252,6 +252,51 @@ fn calibrate_stopped_by_sigint_writes_nothing() {
     assert_eq!(names(&out), Vec::<String>::new());
 }
 
+#[cfg(target_os = "linux")]
+#[test]
+fn calibrate_at_given_values_stopped_by_sigint_writes_nothing() {
+    let dir = scratch("int-cal-at");
+    std::fs::write(
+        dir.join("scene.toml"),
+        "duration_s = 60.0\n[controller]\npreset = \"lqr2\"\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("plant.toml"),
+        "[plant.ball]\nviscous_rolling_s = 0.2\n",
+    )
+    .unwrap();
+    // No search: the assessment alone, 17 plants on 4 noise seeds of a 60 s run.
+    let cal = dir.join("cal.toml");
+    std::fs::write(
+        &cal,
+        "[[fit]]\nkey = \"plant.ball.viscous_rolling_s\"\nmin = 0.0\nmax = 1.0\n[[target]]\nscene = \"scene.toml\"\nmetric = \"ise.x\"\nvalue = 100.0\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let plant = dir.join("plant.toml");
+    let mut child = spawn(&[
+        "calibrate",
+        cal.to_str().unwrap(),
+        "--at",
+        plant.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--jobs",
+        "1",
+    ]);
+    let pid = child.id();
+    wait_until(&mut child, "the handler was installed", || {
+        catches(pid, libc::SIGINT)
+    });
+    signal(&child, libc::SIGINT);
+    let result = child.wait_with_output().unwrap();
+    assert_eq!(result.status.code(), Some(130));
+    let line = interrupted_line(&result);
+    assert!(line.contains("nothing written"), "{line}");
+    assert_eq!(names(&out), Vec::<String>::new());
+}
+
 #[test]
 fn an_output_place_that_cannot_be_written_is_refused_before_the_physics() {
     let dir = scratch("int-unwritable");

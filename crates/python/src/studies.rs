@@ -414,7 +414,7 @@ pub fn calibrate_plant<'py>(
     }
     let started = Instant::now();
     let fit = with_signals(py, |stop| match values {
-        Some(v) => calibrate::assess(&cal, v, jobs),
+        Some(v) => calibrate::assess_until(&cal, v, jobs, &|_| {}, Some(stop)),
         None => calibrate::calibrate_until(&cal, seed, jobs, &|_| {}, Some(stop)),
     })?
     .map_err(|e| PyRuntimeError::new_err(format!("{}: {e}", calibration.display())))?;

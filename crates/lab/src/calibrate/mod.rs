@@ -80,10 +80,12 @@ pub fn planned_evaluations(cal: &Calibration) -> usize {
     cal.particles * (cal.iterations as usize + 1) + assessment_evaluations(cal)
 }
 
-/// Objective evaluations of the assessment at given values: the point, its ±step profile and
-/// the intervals' grid.
-fn assessment_evaluations(cal: &Calibration) -> usize {
-    1 + 2 * cal.fit.len() + interval::planned_evaluations(cal)
+/// Steps of the assessment at given values (`--at`): the point, its ±step profile, the
+/// intervals' grid, and the `[[prediction]]` scenes' runs (one step for all of them).
+pub fn assessment_evaluations(cal: &Calibration) -> usize {
+    1 + 2 * cal.fit.len()
+        + interval::planned_evaluations(cal)
+        + usize::from(!cal.predictions.is_empty())
 }
 
 /// Fits `cal` with the swarm seeded by `seed`, on `jobs` threads (default: one per core);
@@ -118,29 +120,51 @@ pub fn calibrate_until(
     };
     pool.install(|| {
         let (values, best, searched) = optimise::search(problem, seed)?;
-        let done = AtomicUsize::new(searched);
-        // Counts the assessment's evaluations on the progress bar, and refuses to start one
-        // once a stop is asked for.
-        let tick = || {
-            if stop.is_some_and(|s| s.load(Ordering::SeqCst)) {
-                return Err(STOPPED.to_string());
-            }
-            let evaluations = done.fetch_add(1, Ordering::Relaxed) + 1;
-            progress(Progress {
-                evaluations,
-                planned,
-                best,
-            });
-            Ok(())
-        };
+        let tick = ticker(planned, searched, best, progress, stop);
         assess_values(cal, values, Some(searched), seed, &tick)
     })
+}
+
+/// The assessment's [`Tick`]: counts each evaluation on the progress bar (after `done` of
+/// them), and refuses to start one once `stop` is raised.
+fn ticker<'a>(
+    planned: usize,
+    done: usize,
+    best: f64,
+    progress: &'a (dyn Fn(Progress) + Sync),
+    stop: Option<&'a AtomicBool>,
+) -> impl Fn() -> Result<(), String> + Sync + 'a {
+    let done = AtomicUsize::new(done);
+    move || {
+        if stop.is_some_and(|s| s.load(Ordering::SeqCst)) {
+            return Err(STOPPED.to_string());
+        }
+        let evaluations = done.fetch_add(1, Ordering::Relaxed) + 1;
+        progress(Progress {
+            evaluations,
+            planned,
+            best,
+        });
+        Ok(())
+    }
 }
 
 /// The report of `cal` at given plant `values` (in the order of the file's `[[fit]]`), with no
 /// search: the evaluation there and the profile around it. Re-measures a committed calibration
 /// on today's physics.
 pub fn assess(cal: &Calibration, values: Vec<f64>, jobs: Option<usize>) -> Result<Fit, String> {
+    assess_until(cal, values, jobs, &|_| {}, None)
+}
+
+/// [`assess`] with `progress` hearing of every evaluation, ending early with the error
+/// [`STOPPED`] once `stop` is raised (Ctrl-C), as [`calibrate_until`] does.
+pub fn assess_until(
+    cal: &Calibration,
+    values: Vec<f64>,
+    jobs: Option<usize>,
+    progress: &(dyn Fn(Progress) + Sync),
+    stop: Option<&AtomicBool>,
+) -> Result<Fit, String> {
     if values.len() != cal.fit.len() {
         return Err(format!(
             "{} values for {} fitted keys",
@@ -149,7 +173,8 @@ pub fn assess(cal: &Calibration, values: Vec<f64>, jobs: Option<usize>) -> Resul
         ));
     }
     let pool = worker_pool(jobs)?;
-    pool.install(|| assess_values(cal, values, None, 0, &|| Ok(())))
+    let tick = ticker(assessment_evaluations(cal), 0, f64::NAN, progress, stop);
+    pool.install(|| assess_values(cal, values, None, 0, &tick))
 }
 
 /// The evaluations' pool: `jobs` threads, default one per core.
@@ -233,6 +258,9 @@ fn assess_values(
         predictions,
         plausible,
     } = interval::intervals(cal, &values, &names, tick)?;
+    if !cal.predictions.is_empty() {
+        tick()?;
+    }
     let scene_predictions = predict::predict(cal, &plausible)?;
     let sensitivity = cal
         .fit

@@ -19,7 +19,7 @@ pub struct Progress {
     pub evaluations: usize,
     /// Evaluations the search plans in all.
     pub planned: usize,
-    /// The best objective so far.
+    /// The best objective so far (NaN when no search runs: an assessment at given values).
     pub best: f64,
 }
 
