@@ -214,31 +214,35 @@ fn run_stopped_by_sigterm_writes_nothing_and_says_where_it_stopped() {
     assert_eq!(names(&dir), ["long.toml"]);
 }
 
+/// `ballplate calibrate` of `cal` (next to `scene`, a scene file's text) with `args` besides,
+/// on one job, stopped by SIGINT once its handler is installed: exit 130, one line saying
+/// nothing was written, no output at all.
 #[cfg(target_os = "linux")]
-#[test]
-fn calibrate_stopped_by_sigint_writes_nothing() {
-    let dir = scratch("int-cal");
+fn calibrate_stopped_writes_nothing(name: &str, scene: &str, cal: &str, args: &[&str]) {
+    let dir = scratch(name);
+    std::fs::write(dir.join("scene.toml"), scene).unwrap();
     std::fs::write(
-        dir.join("scene.toml"),
-        "duration_s = 20.0\n[controller]\npreset = \"lqr2\"\n",
+        dir.join("plant.toml"),
+        "[plant.ball]\nviscous_rolling_s = 0.2\n",
     )
     .unwrap();
-    // 8 particles for 20 iterations of a 20 s run: minutes of physics.
-    let cal = dir.join("cal.toml");
-    std::fs::write(
-        &cal,
-        "[optimiser]\nparticles = 8\niterations = 20\n[[fit]]\nkey = \"plant.ball.viscous_rolling_s\"\nmin = 0.0\nmax = 1.0\n[[target]]\nscene = \"scene.toml\"\nmetric = \"ise.x\"\nvalue = 100.0\n",
-    )
-    .unwrap();
+    std::fs::write(dir.join("cal.toml"), cal).unwrap();
     let out = dir.join("out");
-    let mut child = spawn(&[
+    let (cal, out_arg) = (dir.join("cal.toml"), out.display().to_string());
+    let plant = dir.join("plant.toml").display().to_string();
+    let mut all = vec![
         "calibrate",
         cal.to_str().unwrap(),
         "--out",
-        out.to_str().unwrap(),
+        &out_arg,
         "--jobs",
         "1",
-    ]);
+    ];
+    all.extend(
+        args.iter()
+            .map(|a| if *a == "PLANT" { plant.as_str() } else { a }),
+    );
+    let mut child = spawn(&all);
     let pid = child.id();
     wait_until(&mut child, "the handler was installed", || {
         catches(pid, libc::SIGINT)
@@ -252,49 +256,30 @@ fn calibrate_stopped_by_sigint_writes_nothing() {
     assert_eq!(names(&out), Vec::<String>::new());
 }
 
+const ONE_FIT: &str = "[[fit]]\nkey = \"plant.ball.viscous_rolling_s\"\nmin = 0.0\nmax = 1.0\n[[target]]\nscene = \"scene.toml\"\nmetric = \"ise.x\"\nvalue = 100.0\n";
+
+#[cfg(target_os = "linux")]
+#[test]
+fn calibrate_stopped_by_sigint_writes_nothing() {
+    // 8 particles for 20 iterations of a 20 s run: minutes of physics.
+    calibrate_stopped_writes_nothing(
+        "int-cal",
+        "duration_s = 20.0\n[controller]\npreset = \"lqr2\"\n",
+        &format!("[optimiser]\nparticles = 8\niterations = 20\n{ONE_FIT}"),
+        &[],
+    );
+}
+
 #[cfg(target_os = "linux")]
 #[test]
 fn calibrate_at_given_values_stopped_by_sigint_writes_nothing() {
-    let dir = scratch("int-cal-at");
-    std::fs::write(
-        dir.join("scene.toml"),
-        "duration_s = 60.0\n[controller]\npreset = \"lqr2\"\n",
-    )
-    .unwrap();
-    std::fs::write(
-        dir.join("plant.toml"),
-        "[plant.ball]\nviscous_rolling_s = 0.2\n",
-    )
-    .unwrap();
     // No search: the assessment alone, 17 plants on 4 noise seeds of a 60 s run.
-    let cal = dir.join("cal.toml");
-    std::fs::write(
-        &cal,
-        "[[fit]]\nkey = \"plant.ball.viscous_rolling_s\"\nmin = 0.0\nmax = 1.0\n[[target]]\nscene = \"scene.toml\"\nmetric = \"ise.x\"\nvalue = 100.0\n",
-    )
-    .unwrap();
-    let out = dir.join("out");
-    let plant = dir.join("plant.toml");
-    let mut child = spawn(&[
-        "calibrate",
-        cal.to_str().unwrap(),
-        "--at",
-        plant.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--jobs",
-        "1",
-    ]);
-    let pid = child.id();
-    wait_until(&mut child, "the handler was installed", || {
-        catches(pid, libc::SIGINT)
-    });
-    signal(&child, libc::SIGINT);
-    let result = child.wait_with_output().unwrap();
-    assert_eq!(result.status.code(), Some(130));
-    let line = interrupted_line(&result);
-    assert!(line.contains("nothing written"), "{line}");
-    assert_eq!(names(&out), Vec::<String>::new());
+    calibrate_stopped_writes_nothing(
+        "int-cal-at",
+        "duration_s = 60.0\n[controller]\npreset = \"lqr2\"\n",
+        ONE_FIT,
+        &["--at", "PLANT"],
+    );
 }
 
 #[test]
