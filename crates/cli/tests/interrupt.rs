@@ -214,11 +214,11 @@ fn run_stopped_by_sigterm_writes_nothing_and_says_where_it_stopped() {
     assert_eq!(names(&dir), ["long.toml"]);
 }
 
-/// `ballplate calibrate` of `cal` (next to `scene`, a scene file's text) with `args` besides,
-/// on one job, stopped by SIGINT once its handler is installed: exit 130, one line saying
-/// nothing was written, no output at all.
+/// `ballplate calibrate` of `cal` (next to `scene`, a scene file's text) on one job, with
+/// `--at` a plant file when `at` is set, stopped by SIGINT once its handler is installed: exit
+/// 130, one line saying nothing was written, no output at all.
 #[cfg(target_os = "linux")]
-fn calibrate_stopped_writes_nothing(name: &str, scene: &str, cal: &str, args: &[&str]) {
+fn calibrate_stopped_writes_nothing(name: &str, scene: &str, cal: &str, at: bool) {
     let dir = scratch(name);
     std::fs::write(dir.join("scene.toml"), scene).unwrap();
     std::fs::write(
@@ -238,10 +238,9 @@ fn calibrate_stopped_writes_nothing(name: &str, scene: &str, cal: &str, args: &[
         "--jobs",
         "1",
     ];
-    all.extend(
-        args.iter()
-            .map(|a| if *a == "PLANT" { plant.as_str() } else { a }),
-    );
+    if at {
+        all.extend(["--at", plant.as_str()]);
+    }
     let mut child = spawn(&all);
     let pid = child.id();
     wait_until(&mut child, "the handler was installed", || {
@@ -266,7 +265,7 @@ fn calibrate_stopped_by_sigint_writes_nothing() {
         "int-cal",
         "duration_s = 20.0\n[controller]\npreset = \"lqr2\"\n",
         &format!("[optimiser]\nparticles = 8\niterations = 20\n{ONE_FIT}"),
-        &[],
+        false,
     );
 }
 
@@ -278,7 +277,7 @@ fn calibrate_at_given_values_stopped_by_sigint_writes_nothing() {
         "int-cal-at",
         "duration_s = 60.0\n[controller]\npreset = \"lqr2\"\n",
         ONE_FIT,
-        &["--at", "PLANT"],
+        true,
     );
 }
 
