@@ -96,7 +96,8 @@ pub struct Interval {
     pub misfit: f64,
     /// Narrower than [`PINNED_WIDTH`] of the bounds.
     pub pinned: bool,
-    /// The profile: (value, rise of the objective over its minimum on the grid).
+    /// The profile: (value, rise of the objective over its minimum over every candidate
+    /// evaluated, all parameters' grids and the fit).
     pub profile: Vec<(f64, f64)>,
 }
 
@@ -111,8 +112,8 @@ pub struct Prediction {
     /// A flag: the share of plausible runs on which it holds.
     pub share_true: Option<f64>,
     /// The observation is among what the plausible runs predict: a number within the range
-    /// (or, never given, when at least 1 − [`LEVEL`] of the runs cannot give it either); a
-    /// flag whose observed value at least 1 − [`LEVEL`] of the runs show. `None` for a scene
+    /// of the runs that give it; a flag whose observed value at least 1 − [`LEVEL`] of the
+    /// runs show. `None` for a scene
     /// not run on the rig (`[[prediction]]`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub holds_observed: Option<bool>,
@@ -168,7 +169,7 @@ impl Prediction {
     }
 }
 
-/// The intervals of every fitted parameter around the fitted `values`.
+/// What the intervals found around the fitted `values`.
 pub struct Assessment {
     /// One per fitted parameter, in the file's order.
     pub intervals: Vec<Interval>,
