@@ -89,8 +89,9 @@ pub struct Metrics {
     pub rejected_samples: u64,
     /// Control effort per axis: Σ |Δu| of the servo-arm command, degrees.
     pub control_effort_deg: Xy<f64>,
-    /// Mean |e| over the last 2 s before each change (and the end), mm: the steady-state
-    /// error a P or PD controller leaves.
+    /// Mean |e| over the last 2 s before each step (and the end), mm: the steady-state
+    /// error a P or PD controller leaves. On an axis without steps (a hold), the last 2 s
+    /// of the run.
     pub steady_error_mm: Xy<f64>,
     /// Median over the steps of (peak |e| in the last third of a hold) / (peak |e| in its
     /// middle third): < 1 fading, > 1 growing; None without an oscillation to measure.
@@ -153,14 +154,7 @@ pub fn compute(rows: &[TraceRow], changes: &[f64], s: &MetricSettings, completed
                 .map(|r| err(r) * step.signum())
                 .fold(0.0, f64::max);
             overshoot = overshoot.max(100.0 * past / step.abs());
-            let tail: Vec<f64> = seg
-                .iter()
-                .filter(|r| r.t >= t1 - 2.0)
-                .map(|r| err(r).abs() * 1e3)
-                .collect();
-            if !tail.is_empty() {
-                steady.push(tail.iter().sum::<f64>() / tail.len() as f64);
-            }
+            steady.extend(steady_tail(&seg, n, t1));
             let third = (t1 - t0) / 3.0;
             let peak = |a: f64, b: f64| {
                 seg.iter()
@@ -183,6 +177,12 @@ pub fn compute(rows: &[TraceRow], changes: &[f64], s: &MetricSettings, completed
             .windows(2)
             .map(|w| (w[1].u_cmd[n] - w[0].u_cmd[n]).abs().to_degrees())
             .sum();
+        // A run without steps on this axis (a hold, a regulation from an offset) is one hold
+        // from start to end: its steady error is the end's.
+        if steps.is_empty() {
+            let all: Vec<&TraceRow> = rows.iter().collect();
+            steady.extend(steady_tail(&all, n, end_t));
+        }
         let steady_mean = if steady.is_empty() {
             0.0
         } else {
@@ -217,6 +217,17 @@ pub fn compute(rows: &[TraceRow], changes: &[f64], s: &MetricSettings, completed
         envelope_ratio: Xy { x: env_x, y: env_y },
         completed,
     }
+}
+
+/// Mean |e| of axis `n` over the last 2 s of a hold that ends at `t1`, mm (`None` for a hold
+/// without samples).
+fn steady_tail(seg: &[&TraceRow], n: usize, t1: f64) -> Option<f64> {
+    let tail: Vec<f64> = seg
+        .iter()
+        .filter(|r| r.t >= t1 - 2.0)
+        .map(|r| (r.true_pos[n] - r.setpoint[n]).abs() * 1e3)
+        .collect();
+    (!tail.is_empty()).then(|| tail.iter().sum::<f64>() / tail.len() as f64)
 }
 
 fn summarise(each: &[Option<f64>]) -> Option<Settling> {
@@ -369,6 +380,30 @@ mod tests {
         assert_eq!(m.stalls, 1);
         assert!((m.stalled_s - 9.95).abs() < 1e-9);
         assert!((m.steady_error_mm.x - 5.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_hold_without_steps_has_the_steady_error_of_its_end() {
+        // Set-point at the centre throughout; the ball leaves it and rests 5.4 mm off on y
+        // for the last 3 s of a 10 s run.
+        let r: Vec<TraceRow> = (0..200)
+            .map(|k| {
+                let t = k as f64 * 0.05;
+                let y = if t >= 7.0 { -0.0054 } else { 0.0 };
+                TraceRow {
+                    t,
+                    true_pos: [0.0, y],
+                    filtered_pos: [0.0, y],
+                    ..Default::default()
+                }
+            })
+            .collect();
+        for changes in [&[][..], &[0.0][..]] {
+            let m = compute(&r, changes, &MetricSettings::default(), true);
+            assert!((m.steady_error_mm.y - 5.4).abs() < 1e-9, "{:?}", m.steady_error_mm);
+            assert_eq!(m.steady_error_mm.x, 0.0);
+            assert!(m.settling_each_s.y.is_empty());
+        }
     }
 
     #[test]
