@@ -27,6 +27,23 @@ fn calibration(dir: &Path, fit: &str, obs: &str) -> String {
     )
 }
 
+/// `ballplate calibrate CAL --out OUT --seed SEED --jobs 2 --json`, which must succeed: its JSON.
+fn calibrate_json(cal: &str, out: &Path, seed: &str) -> serde_json::Value {
+    let o = ballplate(&[
+        "calibrate",
+        cal,
+        "--out",
+        out.to_str().unwrap(),
+        "--seed",
+        seed,
+        "--jobs",
+        "2",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
+}
+
 const FIT: &str = "[[fit]]\nkey = \"plant.ball.viscous_rolling_s\"\nmin = 0.0\nmax = 1.0\n";
 /// The breakaway ratio μ_s/μ_r fitted from below its valid range.
 const RATIO: &str = "[[fit]]\nkey = \"plant.ball.breakaway_ratio\"\nmin = 0.5\nmax = 4.0\n";
@@ -104,6 +121,11 @@ fn bad_calibration_files_fail_in_one_line_before_running() {
             ],
         ),
         (
+            format!("method = \"nelder-mead\"\n{FIT}"),
+            TARGET.into(),
+            vec!["method", "nelder-mead", "swarm", "cmaes"],
+        ),
+        (
             format!("[objective]\nseeds = 0\n{FIT}"),
             TARGET.into(),
             vec!["objective.seeds", "1..=64", "got 0"],
@@ -171,21 +193,7 @@ fn a_small_fit_writes_a_plant_file_the_other_commands_accept() {
              [[prediction]]\nscene = \"scene.toml\"\nmetrics = [\"settles.x\", \"ise\"]\n"
         ),
     );
-    let run = |seed: &str, out: &Path| {
-        let o = ballplate(&[
-            "calibrate",
-            &cal,
-            "--out",
-            out.to_str().unwrap(),
-            "--seed",
-            seed,
-            "--jobs",
-            "2",
-            "--json",
-        ]);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
-    };
+    let run = |seed: &str, out: &Path| calibrate_json(&cal, out, seed);
     let a = run("3", &d.join("a"));
     let b = run("3", &d.join("b"));
     for key in [
@@ -398,4 +406,36 @@ fn suggest_ranks_the_experiment_that_decides_the_widest_interval_first() {
         &ballplate(&["calibrate", &missing]),
         &["candidate[0]", "absent.toml", "cannot read"],
     );
+}
+
+#[test]
+fn cmaes_fits_within_its_generations_and_repeats_itself() {
+    let d = scratch("cmaes");
+    write(&d, "scene.toml", SCENE);
+    let cal = write(
+        &d,
+        "cal.toml",
+        &format!(
+            "[optimiser]\nmethod = \"cmaes\"\nparticles = 4\niterations = 2\n{FIT}\n{TARGET}\n"
+        ),
+    );
+    let run = |out: &Path| calibrate_json(&cal, out, "2");
+    let a = run(&d.join("a"));
+    let b = run(&d.join("b"));
+    assert_eq!(a["method"], "cmaes");
+    assert_eq!(a["fitted"], b["fitted"], "same seed, different fit");
+    let fitted = a["fitted"]["plant.ball.viscous_rolling_s"]
+        .as_f64()
+        .unwrap();
+    assert!((0.0..=1.0).contains(&fitted), "{fitted}");
+    // At most 4 candidates × (1 + 2) generations, then the best point again, its one- or
+    // two-sided profile, and the intervals' grid and the fit.
+    let evaluations = a["evaluations"].as_u64().unwrap();
+    let fixed = 1 + ballplate_lab::calibrate::interval::GRID as u64 + 1;
+    assert!(
+        (fixed + 1..=fixed + 2 + 12).contains(&evaluations),
+        "{evaluations} evaluations"
+    );
+    let report = std::fs::read_to_string(d.join("a").join("report.md")).unwrap();
+    assert!(report.contains("CMA-ES, seed 2"), "{report}");
 }

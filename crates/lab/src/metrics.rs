@@ -400,7 +400,11 @@ mod tests {
             .collect();
         for changes in [&[][..], &[0.0][..]] {
             let m = compute(&r, changes, &MetricSettings::default(), true);
-            assert!((m.steady_error_mm.y - 5.4).abs() < 1e-9, "{:?}", m.steady_error_mm);
+            assert!(
+                (m.steady_error_mm.y - 5.4).abs() < 1e-9,
+                "{:?}",
+                m.steady_error_mm
+            );
             assert_eq!(m.steady_error_mm.x, 0.0);
             assert!(m.settling_each_s.y.is_empty());
         }

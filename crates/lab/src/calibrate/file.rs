@@ -8,8 +8,9 @@
 //! seeds = 4                 # panel-noise seeds each candidate runs on (default 1)
 //!
 //! [optimiser]               # optional
-//! particles = 24            # particle swarm size
-//! iterations = 30           # swarm iterations after the initial one
+//! method = "swarm"          # or "cmaes" (see `Method`)
+//! particles = 24            # candidates per generation: swarm size, or CMA-ES's population
+//! iterations = 30           # generations after the initial one
 //!
 //! [[fit]]
 //! key = "plant.ball.viscous_rolling_s"   # a plant.* scene key; `name[i]` fits one component
@@ -54,7 +55,7 @@ pub(crate) struct RawFile {
     /// How each candidate plant is judged.
     #[serde(default)]
     objective: RawObjective,
-    /// Settings of the particle swarm.
+    /// Settings of the search.
     #[serde(default)]
     optimiser: RawOptimiser,
     /// The plant keys to fit, each within bounds a data sheet or a measurement gives.
@@ -109,14 +110,19 @@ impl Default for RawObjective {
     }
 }
 
-/// Settings of the particle swarm.
+/// Settings of the search.
 #[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 struct RawOptimiser {
-    /// Swarm size. Default 24.
+    /// The search: `swarm` (argmin's particle swarm) or `cmaes` (CMA-ES, Hansen's covariance
+    /// matrix adaptation). Default `swarm`.
+    method: Method,
+    /// Candidates evaluated per generation, in parallel: the swarm's particles, or CMA-ES's
+    /// population λ. Default 24.
     #[schemars(extend("x-unit" = "1", "minimum" = 2, "maximum" = 1000))]
     particles: usize,
-    /// Swarm iterations after the initial one. Default 30.
+    /// Generations after the initial one (CMA-ES may end sooner, once its steps fall below
+    /// what changes the objective). Default 30.
     #[schemars(extend("x-unit" = "1", "maximum" = 10000))]
     iterations: u64,
 }
@@ -124,10 +130,28 @@ struct RawOptimiser {
 impl Default for RawOptimiser {
     fn default() -> Self {
         Self {
+            method: Method::Swarm,
             particles: 24,
             iterations: 30,
         }
     }
+}
+
+/// How the fitted values are searched for within their bounds (scaled to the unit cube).
+///
+/// `swarm`: argmin's particle swarm (SPSO 2011), robust on rugged objectives, but it spends as
+/// many evaluations late in the search as early. `cmaes`: CMA-ES (the `cmaes` crate), a
+/// Gaussian search distribution whose mean, step size and covariance follow the best
+/// candidates of each generation; it starts at the centre of the bounds with a step of
+/// 0.3 of each range (`CMAES_START_STEP`) and learns which parameters trade off.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, JsonSchema, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    // (No doc comments on the variants: the schema then lists them as one `enum`.)
+    #[allow(missing_docs)]
+    Swarm,
+    #[allow(missing_docs)]
+    Cmaes,
 }
 
 /// One fitted key and its bounds.
@@ -289,9 +313,11 @@ pub struct Calibration {
     pub path: PathBuf,
     /// What it fits, in words.
     pub description: String,
-    /// Particles of the swarm.
+    /// The search.
+    pub method: Method,
+    /// Candidates per generation.
     pub particles: usize,
-    /// Iterations of the swarm.
+    /// Generations after the initial one.
     pub iterations: u64,
     /// Panel-noise seeds each candidate runs on ([`super::objective`]).
     pub seeds: usize,
@@ -360,6 +386,7 @@ impl Calibration {
         let mut cal = Calibration {
             path: path.to_path_buf(),
             description: raw.description,
+            method: raw.optimiser.method,
             particles: raw.optimiser.particles,
             iterations: raw.optimiser.iterations,
             seeds: raw.objective.seeds,

@@ -1,7 +1,7 @@
 //! Calibration: fit one plant to what a rig showed. A calibration file ([`mod@file`]) names plant
 //! keys with physical bounds and the observations — metric targets ([`metric`]) and recorded
 //! trajectories ([`trajectory`]); the objective ([`objective`]) runs every scene on the same
-//! plant; a particle swarm (`optimise`) searches the bounds; a profile around the best
+//! plant; a particle swarm or CMA-ES (`optimise`) searches the bounds; a profile around the best
 //! point shows which parameters the data pins down ([`Sensitivity`]); [`interval`] gives each
 //! a 90 % interval and the plausible plants, on which [`predict`] runs the scenes not yet run
 //! on the rig; [`report`] writes the fitted plant as a scene fragment and the report.
@@ -16,7 +16,7 @@ pub mod report;
 pub mod suggest;
 pub mod trajectory;
 
-pub use file::{Calibration, FitParam, Observed, Target, Trajectory};
+pub use file::{Calibration, FitParam, Method, Observed, Target, Trajectory};
 pub use interval::Interval;
 pub use objective::Evaluation;
 pub use optimise::{Progress, STOPPED};
@@ -68,13 +68,13 @@ pub struct Fit {
     pub predictions: Vec<interval::Prediction>,
     /// What they predict for the metrics of every `[[prediction]]` scene.
     pub scene_predictions: Vec<predict::ScenePrediction>,
-    /// The seed of the swarm.
+    /// The seed of the search.
     pub seed: u64,
     /// The values came from a search (false: given, [`assess`]).
     pub searched: bool,
 }
 
-/// Objective evaluations a calibration makes: the swarm's, the re-run of the best point, the
+/// Objective evaluations a calibration makes at most: the search's (CMA-ES may end sooner), the re-run of the best point, the
 /// profile's two per parameter and the intervals' grid.
 pub fn planned_evaluations(cal: &Calibration) -> usize {
     cal.particles * (cal.iterations as usize + 1) + assessment_evaluations(cal)
@@ -88,7 +88,7 @@ pub fn assessment_evaluations(cal: &Calibration) -> usize {
         + usize::from(!cal.predictions.is_empty())
 }
 
-/// Fits `cal` with the swarm seeded by `seed`, on `jobs` threads (default: one per core);
+/// Fits `cal` with its search seeded by `seed`, on `jobs` threads (default: one per core);
 /// `progress` hears of every evaluation.
 pub fn calibrate(
     cal: &Calibration,
@@ -123,6 +123,27 @@ pub fn calibrate_until(
         let tick = ticker(planned, searched, best, progress, stop);
         assess_values(cal, values, Some(searched), seed, &tick)
     })
+}
+
+/// The search alone, no assessment: the best plant values the file's search finds from
+/// `seed`, the objective there and the evaluations made. For comparing searches
+/// (`bench/examples/search_compare.rs`); [`calibrate`] is the search and its assessment.
+pub fn search(
+    cal: &Calibration,
+    seed: u64,
+    jobs: Option<usize>,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<(Vec<f64>, f64, usize), String> {
+    let pool = worker_pool(jobs)?;
+    let problem = Problem {
+        cal,
+        evaluations: AtomicUsize::new(0),
+        planned: cal.particles * (cal.iterations as usize + 1),
+        best: Mutex::new(f64::INFINITY),
+        progress,
+        stop: None,
+    };
+    pool.install(|| optimise::search(problem, seed))
 }
 
 /// The assessment's [`Tick`]: counts each evaluation on the progress bar (after `done` of

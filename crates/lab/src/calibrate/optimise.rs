@@ -1,9 +1,11 @@
-//! The search: argmin's particle swarm (Zambrano-Bigiarini et al., SPSO 2011) over the fitted
-//! parameters scaled to [0, 1], each swarm's evaluations in parallel on a rayon pool of
-//! `jobs` threads. Deterministic for a given seed: the swarm's random numbers come from one
-//! seeded generator and every evaluation is a deterministic run, whatever thread runs it.
+//! The search over the fitted parameters scaled to [0, 1]: argmin's particle swarm
+//! (Zambrano-Bigiarini et al., SPSO 2011) or CMA-ES (Hansen, "The CMA Evolution Strategy: A
+//! Tutorial", 2016; the `cmaes` crate), each generation's evaluations in parallel on a rayon
+//! pool of `jobs` threads. Deterministic for a given seed: the search's random numbers come
+//! from one seeded generator and every evaluation is a deterministic run, whatever thread
+//! runs it.
 
-use super::file::Calibration;
+use super::file::{Calibration, Method};
 use super::objective;
 use argmin::core::{CostFunction, Error, Executor, State};
 use argmin::solver::particleswarm::ParticleSwarm;
@@ -79,8 +81,97 @@ impl CostFunction for Problem<'_> {
     }
 }
 
-/// Runs the swarm; returns the best plant values found and its objective.
+/// CMA-ES's first step, as a share of each parameter's bounds: the search starts at their
+/// centre and its first generation reaches about ±0.3 of them, so most of its candidates
+/// fall inside (the tutorial's advice: the optimum within mean ± 2σ per coordinate).
+pub const CMAES_START_STEP: f64 = 0.3;
+
+/// Runs the file's search; returns the best plant values found, its objective and the
+/// evaluations made.
 pub(super) fn search(problem: Problem<'_>, seed: u64) -> Result<(Vec<f64>, f64, usize), String> {
+    match problem.cal.method {
+        Method::Swarm => swarm(problem, seed),
+        Method::Cmaes => cmaes(problem, seed),
+    }
+}
+
+/// A point of CMA-ES's unbounded space on the unit cube: reflected at its faces (a periodic
+/// triangle wave), so that a step across a bound comes back inside as far as it went beyond.
+/// Unlike clipping, no candidates pile up on a face, and unlike a penalty, none are wasted.
+pub(super) fn reflect(x: f64) -> f64 {
+    let t = x.rem_euclid(2.0);
+    if t > 1.0 { 2.0 - t } else { t }
+}
+
+fn cmaes(problem: Problem<'_>, seed: u64) -> Result<(Vec<f64>, f64, usize), String> {
+    let cal = problem.cal;
+    let (unit, cost) = minimise_on_unit_cube(
+        cal.fit.len(),
+        cal.particles,
+        cal.iterations as usize + 1,
+        seed,
+        |unit| problem.objective(&problem.values(unit)),
+    )?;
+    Ok((
+        problem.values(&unit),
+        cost,
+        problem.evaluations.load(Ordering::Relaxed),
+    ))
+}
+
+/// CMA-ES on the unit cube of `d` dimensions: `population` candidates a generation, at most
+/// `generations` generations, evaluated in parallel on the current rayon pool. Returns the
+/// best point evaluated and its value. An evaluation's error (a stop, a scene that fails)
+/// ends the search and is returned.
+pub(super) fn minimise_on_unit_cube(
+    d: usize,
+    population: usize,
+    generations: usize,
+    seed: u64,
+    f: impl Fn(&[f64]) -> Result<f64, String> + Sync,
+) -> Result<(Vec<f64>, f64), String> {
+    // CMA-ES hears of an error as an invalid value and stops; the error is kept here.
+    let failure: Mutex<Option<String>> = Mutex::new(None);
+    let objective = |x: &cmaes::DVector<f64>| -> f64 {
+        let unit: Vec<f64> = x.iter().map(|&u| reflect(u)).collect();
+        match f(&unit) {
+            Ok(j) if j.is_finite() => j,
+            Ok(j) => {
+                if let Ok(mut e) = failure.lock() {
+                    e.get_or_insert(format!("the objective was {j} at {unit:?}"));
+                }
+                f64::NAN
+            }
+            Err(error) => {
+                if let Ok(mut e) = failure.lock() {
+                    e.get_or_insert(error);
+                }
+                f64::NAN
+            }
+        }
+    };
+    let mut state = cmaes::CMAESOptions::new(vec![0.5; d], CMAES_START_STEP)
+        .population_size(population)
+        .max_generations(generations)
+        .seed(seed)
+        .build(objective)
+        .map_err(|e| format!("CMA-ES refused its options: {e:?}"))?;
+    let _ = state.run_parallel();
+    let best = state.overall_best_individual().map(|b| {
+        (
+            b.point.iter().map(|&u| reflect(u)).collect::<Vec<f64>>(),
+            b.value,
+        )
+    });
+    drop(state);
+    if let Some(e) = failure.into_inner().map_err(|_| "an evaluation panicked")? {
+        return Err(e);
+    }
+    best.ok_or_else(|| "CMA-ES found no best point".to_string())
+}
+
+/// Runs the swarm; returns the best plant values found and its objective.
+fn swarm(problem: Problem<'_>, seed: u64) -> Result<(Vec<f64>, f64, usize), String> {
     let cal = problem.cal;
     let d = cal.fit.len();
     let swarm = ParticleSwarm::new((vec![0.0; d], vec![1.0; d]), cal.particles)
@@ -106,4 +197,76 @@ pub(super) fn search(problem: Problem<'_>, seed: u64) -> Result<(Vec<f64>, f64, 
         cost,
         problem.evaluations.load(Ordering::Relaxed),
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{minimise_on_unit_cube, reflect};
+    use std::sync::atomic::{AtomicUsize, Ordering};
+
+    /// An ill-conditioned valley (axes scaled 1 : 30, turned 45°) with its minimum near two
+    /// faces of the cube, as a fitted plant often lies at a bound.
+    fn valley(u: &[f64]) -> f64 {
+        let (a, b) = (u[0] - 0.97, u[1] - 0.04);
+        let (p, q) = ((a + b) / 2f64.sqrt(), (a - b) / 2f64.sqrt());
+        p * p + 900.0 * q * q + (u[2] - 0.5).powi(2)
+    }
+
+    #[test]
+    fn cmaes_finds_a_narrow_valley_near_the_bounds_and_repeats_itself() {
+        let calls = AtomicUsize::new(0);
+        let f = |u: &[f64]| {
+            calls.fetch_add(1, Ordering::Relaxed);
+            assert!(
+                u.iter().all(|x| (0.0..=1.0).contains(x)),
+                "{u:?} left the cube"
+            );
+            Ok(valley(u))
+        };
+        let (best, value) = minimise_on_unit_cube(3, 8, 60, 5, f).unwrap();
+        assert!(value < 1e-5, "value {value} at {best:?}");
+        assert!(
+            (best[0] - 0.97).abs() < 2e-3 && (best[1] - 0.04).abs() < 2e-3,
+            "{best:?}"
+        );
+        // At most the generations asked for.
+        assert!(calls.load(Ordering::Relaxed) <= 8 * 60);
+        // The same seed, the same search.
+        let again = minimise_on_unit_cube(3, 8, 60, 5, |u| Ok(valley(u))).unwrap();
+        assert_eq!((best, value), again);
+    }
+
+    #[test]
+    fn an_evaluation_error_ends_the_search_with_that_error() {
+        let calls = AtomicUsize::new(0);
+        let r = minimise_on_unit_cube(2, 6, 50, 1, |u| {
+            if calls.fetch_add(1, Ordering::Relaxed) >= 10 {
+                Err("stopped".to_string())
+            } else {
+                Ok(u[0])
+            }
+        });
+        assert_eq!(r, Err("stopped".to_string()));
+        // It stopped within the generation the error came in.
+        assert!(calls.load(Ordering::Relaxed) <= 18);
+        let r = minimise_on_unit_cube(2, 6, 50, 1, |_| Ok(f64::NAN));
+        assert!(r.unwrap_err().contains("NaN"));
+    }
+
+    #[test]
+    fn reflection_folds_the_line_onto_the_unit_interval() {
+        for (x, u) in [
+            (0.25, 0.25),
+            (1.25, 0.75),
+            (-0.25, 0.25),
+            (2.25, 0.25),
+            (-1.5, 0.5),
+        ] {
+            assert!((reflect(x) - u).abs() < 1e-12, "{x} -> {}", reflect(x));
+        }
+        // Continuous at the faces: no jump where a step crosses a bound.
+        for face in [0.0, 1.0, 2.0, -1.0] {
+            assert!((reflect(face - 1e-9) - reflect(face + 1e-9)).abs() < 1e-8);
+        }
+    }
 }

@@ -90,7 +90,9 @@ pub struct Report {
     pub calibration: String,
     /// What it fits, in words.
     pub description: String,
-    /// The seed of the swarm.
+    /// The search: `swarm` or `cmaes`.
+    pub method: super::file::Method,
+    /// The seed of the search.
     pub seed: u64,
     /// The values came from the search (false: re-measured at given values, no search).
     pub searched: bool,
@@ -364,6 +366,7 @@ impl Report {
         Ok(Report {
             calibration: cal.path.display().to_string(),
             description: cal.description.clone(),
+            method: cal.method,
             seed: fit.seed,
             searched: fit.searched,
             evaluations: fit.evaluations,
@@ -427,9 +430,15 @@ impl Report {
         if self.searched {
             let _ = writeln!(
                 s,
-                "Seed {}, {} objective evaluations, objective at the fit **{:.4}** (weighted \
-                 mean cost per observation: a factor e off or a wrong flag costs 1).\n",
-                self.seed, self.evaluations, self.objective
+                "{} seed {}, {} objective evaluations, objective at the fit **{:.4}** \
+                 (weighted mean cost per observation: a factor e off or a wrong flag costs 1).\n",
+                match self.method {
+                    super::file::Method::Swarm => "Particle swarm,",
+                    super::file::Method::Cmaes => "CMA-ES,",
+                },
+                self.seed,
+                self.evaluations,
+                self.objective
             );
             self.write_noise(&mut s);
         } else {
