@@ -438,4 +438,15 @@ fn cmaes_fits_within_its_generations_and_repeats_itself() {
     );
     let report = std::fs::read_to_string(d.join("a").join("report.md")).unwrap();
     assert!(report.contains("CMA-ES, seed 2"), "{report}");
+    // The report says whether the observations decide the one parameter (its interval
+    // narrower than 20 % of its bounds) or leave it open.
+    let iv = &a["intervals"]["plant.ball.viscous_rolling_s"];
+    let width = iv[1].as_f64().unwrap() - iv[0].as_f64().unwrap();
+    let verdict = if width < 0.2 {
+        "**The observations decide 1 of the 1 parameters** (`plant.ball.viscous_rolling_s`)."
+    } else {
+        "**The observations decide 0 of the 1 parameters**; they leave open \
+         `plant.ball.viscous_rolling_s` (list `[[candidate]]`"
+    };
+    assert!(report.contains(verdict), "{verdict} not in {report}");
 }

@@ -534,6 +534,39 @@ impl Report {
                 p.source.replace('|', "/")
             );
         }
+        let (decided, open): (Vec<&FittedParam>, Vec<&FittedParam>) =
+            self.parameters.iter().partition(|p| p.sensitivity.pinned);
+        let list = |ps: &[&FittedParam]| {
+            ps.iter()
+                .map(|p| format!("`{}`", p.key))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let _ = writeln!(
+            s,
+            "\n**The observations decide {} of the {} parameters**{}{}.",
+            decided.len(),
+            self.parameters.len(),
+            if decided.is_empty() {
+                String::new()
+            } else {
+                format!(" ({})", list(&decided))
+            },
+            if open.is_empty() {
+                String::new()
+            } else {
+                format!(
+                    "; they leave open {}{}",
+                    list(&open),
+                    if self.suggestions.is_empty() {
+                        " (list `[[candidate]]` experiments and run `--suggest` to rank which \
+                         would close the widest)"
+                    } else {
+                        " (the run that would close the widest: *The next experiment*, below)"
+                    }
+                )
+            }
+        );
         for p in &self.parameters {
             if p.value < p.interval.lo || p.value > p.interval.hi {
                 let _ = writeln!(
