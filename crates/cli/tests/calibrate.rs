@@ -44,6 +44,13 @@ fn calibrate_json(cal: &str, out: &Path, seed: &str) -> serde_json::Value {
     serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
 }
 
+/// The intervals' profile of one parameter: its coarse grid (every other value) and its whole
+/// grid.
+fn interval_grid() -> (u64, u64) {
+    let grid = ballplate_lab::calibrate::interval::GRID as u64;
+    (grid.div_ceil(2), grid)
+}
+
 const FIT: &str = "[[fit]]\nkey = \"plant.ball.viscous_rolling_s\"\nmin = 0.0\nmax = 1.0\n";
 /// The breakaway ratio μ_s/μ_r fitted from below its valid range.
 const RATIO: &str = "[[fit]]\nkey = \"plant.ball.breakaway_ratio\"\nmin = 0.5\nmax = 4.0\n";
@@ -214,12 +221,14 @@ fn a_small_fit_writes_a_plant_file_the_other_commands_accept() {
         );
     }
     // 2 particles × (1 + 1) iterations + the best point again + a profile of up to 2 × 2
-    // (a parameter at a bound is profiled on one side) + the intervals' GRID values per
-    // parameter and the fit.
+    // (a parameter at a bound is profiled on one side) + the intervals' coarse grid per
+    // parameter, and some of its fine values, and the fit.
     let evaluations = a["evaluations"].as_u64().unwrap();
-    let fixed = 4 + 1 + 2 * ballplate_lab::calibrate::interval::GRID as u64 + 1;
+    let (coarse, grid) = interval_grid();
+    let least = 4 + 1 + 2 + 2 * coarse + 1;
+    let most = 4 + 1 + 4 + 2 * grid + 1;
     assert!(
-        (fixed + 2..=fixed + 4).contains(&evaluations),
+        (least..=most).contains(&evaluations),
         "{evaluations} evaluations"
     );
     // Every fitted key has a 90 % interval within its bounds (around the profile's minimum,
@@ -429,11 +438,11 @@ fn cmaes_fits_within_its_generations_and_repeats_itself() {
         .unwrap();
     assert!((0.0..=1.0).contains(&fitted), "{fitted}");
     // At most 4 candidates × (1 + 2) generations, then the best point again, its one- or
-    // two-sided profile, and the intervals' grid and the fit.
+    // two-sided profile, and the intervals' grid (coarse, and fine where it matters) and the fit.
     let evaluations = a["evaluations"].as_u64().unwrap();
-    let fixed = 1 + ballplate_lab::calibrate::interval::GRID as u64 + 1;
+    let (coarse, grid) = interval_grid();
     assert!(
-        (fixed + 1..=fixed + 2 + 12).contains(&evaluations),
+        (1 + 1 + 1 + coarse + 1..=12 + 1 + 2 + grid + 1).contains(&evaluations),
         "{evaluations} evaluations"
     );
     let report = std::fs::read_to_string(d.join("a").join("report.md")).unwrap();

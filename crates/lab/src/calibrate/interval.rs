@@ -1,8 +1,13 @@
 //! 90 % intervals of the fitted parameters: a profile of the noise-aware objective across
 //! each parameter's bounds, judged against what the rig's own noise does at the truth.
 //!
-//! For parameter i, J(v) is measured at [`GRID`] values across its bounds and at the fit (the
-//! other parameters at the fit), each on the same K seeds ([`seeds`]). Where the rise
+//! For parameter i, J(v) is measured across its bounds on a grid of [`GRID`] values and at the
+//! fit (the other parameters at the fit), each on the same K seeds ([`seeds`]). The grid is
+//! run coarse first (every other value, both bounds among them); its fine values are run only
+//! between two neighbours of the profile that the threshold judges differently, one accepted
+//! and one rejected, since only there can a finer step move an end of the interval. A
+//! profile that is flat across the bounds (a parameter the data leaves open) so costs 7
+//! values, not 13. Where the rise
 //! J(v) − min J stays within what noise alone gives, v is as plausible as the fit. The minimum
 //! is over every candidate evaluated (every parameter's grid and the fit), as the fit is the
 //! best plant in all the parameters at once.
@@ -71,8 +76,9 @@ pub fn seeds(cal: &Calibration) -> usize {
     cal.seeds.max(MIN_SEEDS)
 }
 
-/// Candidate plants the intervals evaluate (each on [`seeds`] seeds): the grid of every
-/// parameter and the fit.
+/// Candidate plants the intervals evaluate at most (each on [`seeds`] seeds): the grid of
+/// every parameter and the fit. The coarse grid is always run; the fine values only where
+/// the coarse profile changes its verdict.
 pub fn planned_evaluations(cal: &Calibration) -> usize {
     GRID * cal.fit.len() + 1
 }
@@ -178,6 +184,8 @@ pub struct Assessment {
     /// The plausible plants (the fitted values, then every accepted profile value with the
     /// others at the fit), each as the values of the file's `[[fit]]`.
     pub plausible: Vec<Vec<f64>>,
+    /// Candidate plants evaluated (each on [`seeds`] seeds): the fit and the profiles' values.
+    pub evaluations: usize,
 }
 
 /// The intervals of every fitted parameter around the fitted `values`, what the plausible
@@ -189,65 +197,64 @@ pub fn intervals(
     tick: &super::Tick<'_>,
 ) -> Result<Assessment, String> {
     let k = seeds(cal);
-    tick()?;
-    let at_fit = objective::simulate(cal, values, k)?;
-    let points: Vec<(usize, f64)> = cal
-        .fit
-        .iter()
-        .enumerate()
-        .flat_map(|(i, f)| {
-            (0..GRID).map(move |g| (i, f.min + f.range() * g as f64 / (GRID - 1) as f64))
-        })
-        .collect();
-    let grid: Vec<Sims> = points
-        .par_iter()
-        .map(|&(i, v)| {
-            let mut x = values.to_vec();
-            x[i] = v;
-            tick()?;
-            objective::simulate(cal, &x, k)
-        })
-        .collect::<Result<_, _>>()?;
-    // Every candidate plant evaluated: the grid of every parameter, then the fit.
-    let candidates: Vec<&Sims> = grid.iter().chain(std::iter::once(&at_fit)).collect();
-    let fit_index = candidates.len() - 1;
-    let rig: Vec<f64> = candidates
-        .par_iter()
-        .map(|s| objective::objective_over(cal, s, 0..k, Rig::File))
-        .collect();
-    let min = rig.iter().copied().fold(f64::INFINITY, f64::min);
-    // Pseudo-rig p: the fit's run on seed p, every candidate scored on the other seeds. Its
-    // rise at its own truth is over the best of all candidates, as the rig's is over the best
-    // plant the fit found in all the parameters at once.
-    let pseudo: Vec<(f64, f64)> = (0..k)
-        .into_par_iter()
-        .map(|p| {
-            let j: Vec<f64> = candidates
-                .iter()
-                .map(|s| {
-                    objective::objective_over(
-                        cal,
-                        s,
-                        (0..k).filter(|&q| q != p),
-                        Rig::Pseudo(&at_fit, p),
-                    )
-                })
-                .collect();
-            let at_truth = j[fit_index];
-            (
-                at_truth,
-                at_truth - j.iter().copied().fold(f64::INFINITY, f64::min),
-            )
-        })
-        .collect();
-    let noise_floor = pseudo.iter().map(|(j, _)| j).sum::<f64>() / k as f64;
-    let rise_at_truth: Vec<f64> = pseudo.iter().map(|(_, r)| *r).collect();
-    let misfit = if noise_floor > 0.0 {
-        (rig[fit_index] / noise_floor).max(1.0)
-    } else {
-        1.0
+    let grid_value = |i: usize, g: usize| {
+        let f = &cal.fit[i];
+        f.min + f.range() * g as f64 / (GRID - 1) as f64
     };
-    let threshold = quantile(&rise_at_truth, LEVEL) * misfit;
+    let run = |x: &[f64]| -> Result<Sims, String> {
+        tick()?;
+        objective::simulate(cal, x, k)
+    };
+    let at_fit = run(values)?;
+    // The coarse grid first: every other value of the profile's grid, both bounds among them.
+    let mut points: Vec<(usize, usize)> = (0..cal.fit.len())
+        .flat_map(|i| (0..GRID).step_by(2).map(move |g| (i, g)))
+        .collect();
+    let profile_runs = |points: &[(usize, usize)]| -> Result<Vec<Sims>, String> {
+        points
+            .par_iter()
+            .map(|&(i, g)| {
+                let mut x = values.to_vec();
+                x[i] = grid_value(i, g);
+                run(&x)
+            })
+            .collect()
+    };
+    let mut grid = profile_runs(&points)?;
+    // Then the fine grid's values between neighbours that the coarse profile judges
+    // differently (one accepted, one rejected): only there does the finer step move an end.
+    let first = judge(cal, &grid, &at_fit, k);
+    let mut refine: Vec<(usize, usize)> = (0..cal.fit.len())
+        .flat_map(|i| {
+            let profile = profile_of(i, &points, values[i], grid_value, grid.len());
+            let accepted = |c: usize| first.rig[c] - first.min <= first.threshold;
+            profile
+                .windows(2)
+                .filter(|w| accepted(w[0].1) != accepted(w[1].1))
+                .flat_map(|w| {
+                    (1..GRID)
+                        .step_by(2)
+                        .filter(move |&g| {
+                            let v = grid_value(i, g);
+                            w[0].0 < v && v < w[1].0
+                        })
+                        .map(move |g| (i, g))
+                })
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    refine.dedup();
+    grid.extend(profile_runs(&refine)?);
+    points.extend(refine);
+    let judged = judge(cal, &grid, &at_fit, k);
+    let fit_index = grid.len();
+    let candidates: Vec<&Sims> = grid.iter().chain(std::iter::once(&at_fit)).collect();
+    let Judged {
+        rig,
+        min,
+        threshold,
+        misfit,
+    } = judged;
     // Indices into `candidates`, the fit first.
     let mut plausible: Vec<usize> = vec![fit_index];
     let intervals = cal
@@ -255,16 +262,8 @@ pub fn intervals(
         .iter()
         .enumerate()
         .map(|(i, f)| {
-            // The profile's points in order of value, the fit among them.
-            let mut profile: Vec<(f64, usize)> = points
-                .iter()
-                .enumerate()
-                .filter(|(_, (j, _))| *j == i)
-                .map(|(g, (_, v))| (*v, g))
-                .collect();
-            profile.push((values[i], fit_index));
-            profile.sort_by(|a, b| a.0.total_cmp(&b.0));
-            let rise: Vec<f64> = profile.iter().map(|(_, g)| rig[*g] - min).collect();
+            let profile = profile_of(i, &points, values[i], grid_value, fit_index);
+            let rise: Vec<f64> = profile.iter().map(|(_, c)| rig[*c] - min).collect();
             let values: Vec<f64> = profile.iter().map(|(v, _)| *v).collect();
             let (lo, hi) = accepted_span(&values, &rise, threshold);
             let width = (hi - lo) / f.range();
@@ -272,8 +271,8 @@ pub fn intervals(
                 profile
                     .iter()
                     .zip(&rise)
-                    .filter(|((_, g), r)| **r <= threshold && *g != fit_index)
-                    .map(|((_, g), _)| *g),
+                    .filter(|((_, c), r)| **r <= threshold && *c != fit_index)
+                    .map(|((_, c), _)| *c),
             );
             Interval {
                 key: names[i].clone(),
@@ -294,18 +293,18 @@ pub fn intervals(
         .map(|(t, target)| {
             let measured: Vec<Measured> = plausible
                 .iter()
-                .flat_map(|&g| candidates[g].measured(cal, t))
+                .flat_map(|&c| candidates[c].measured(cal, t))
                 .collect();
             Prediction::of(&measured, Some(target.observed))
         })
         .collect();
     let plausible = plausible
         .iter()
-        .map(|&g| {
+        .map(|&c| {
             let mut x = values.to_vec();
-            if g != fit_index {
-                let (i, v) = points[g];
-                x[i] = v;
+            if c != fit_index {
+                let (i, g) = points[c];
+                x[i] = grid_value(i, g);
             }
             x
         })
@@ -314,7 +313,84 @@ pub fn intervals(
         intervals,
         predictions,
         plausible,
+        evaluations: candidates.len(),
     })
+}
+
+/// Parameter `i`'s profile: (value, index of its runs) for every evaluated grid value of `i`
+/// and the fit (index `fit_index`), in order of value.
+fn profile_of(
+    i: usize,
+    points: &[(usize, usize)],
+    fitted: f64,
+    grid_value: impl Fn(usize, usize) -> f64,
+    fit_index: usize,
+) -> Vec<(f64, usize)> {
+    let mut profile: Vec<(f64, usize)> = points
+        .iter()
+        .enumerate()
+        .filter(|(_, (j, _))| *j == i)
+        .map(|(c, &(j, g))| (grid_value(j, g), c))
+        .collect();
+    profile.push((fitted, fit_index));
+    profile.sort_by(|a, b| a.0.total_cmp(&b.0));
+    profile
+}
+
+/// The rig's objective for every candidate (the profile's runs, then the fit), its minimum,
+/// and the threshold of the rise that noise alone gives at the truth.
+struct Judged {
+    rig: Vec<f64>,
+    min: f64,
+    threshold: f64,
+    misfit: f64,
+}
+
+fn judge(cal: &Calibration, grid: &[Sims], at_fit: &Sims, k: usize) -> Judged {
+    let candidates: Vec<&Sims> = grid.iter().chain(std::iter::once(at_fit)).collect();
+    let fit_index = candidates.len() - 1;
+    let rig: Vec<f64> = candidates
+        .par_iter()
+        .map(|s| objective::objective_over(cal, s, 0..k, Rig::File))
+        .collect();
+    let min = rig.iter().copied().fold(f64::INFINITY, f64::min);
+    // Pseudo-rig p: the fit's run on seed p, every candidate scored on the other seeds. Its
+    // rise at its own truth is over the best of all candidates, as the rig's is over the best
+    // plant the fit found in all the parameters at once.
+    let pseudo: Vec<(f64, f64)> = (0..k)
+        .into_par_iter()
+        .map(|p| {
+            let j: Vec<f64> = candidates
+                .iter()
+                .map(|s| {
+                    objective::objective_over(
+                        cal,
+                        s,
+                        (0..k).filter(|&q| q != p),
+                        Rig::Pseudo(at_fit, p),
+                    )
+                })
+                .collect();
+            let at_truth = j[fit_index];
+            (
+                at_truth,
+                at_truth - j.iter().copied().fold(f64::INFINITY, f64::min),
+            )
+        })
+        .collect();
+    let noise_floor = pseudo.iter().map(|(j, _)| j).sum::<f64>() / k as f64;
+    let rise_at_truth: Vec<f64> = pseudo.iter().map(|(_, r)| *r).collect();
+    let misfit = if noise_floor > 0.0 {
+        (rig[fit_index] / noise_floor).max(1.0)
+    } else {
+        1.0
+    };
+    Judged {
+        threshold: quantile(&rise_at_truth, LEVEL) * misfit,
+        rig,
+        min,
+        misfit,
+    }
 }
 
 /// The `level` quantile of `v` by the nearest-rank rule (the largest value when there are too

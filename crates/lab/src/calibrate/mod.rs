@@ -278,6 +278,7 @@ fn assess_values(
         intervals,
         predictions,
         plausible,
+        evaluations: interval_evaluations,
     } = interval::intervals(cal, &values, &names, tick)?;
     if !cal.predictions.is_empty() {
         tick()?;
@@ -315,7 +316,7 @@ fn assess_values(
         evaluations: searched.unwrap_or(0)
             + 1
             + side.iter().filter(|s| s.is_some()).count()
-            + interval::planned_evaluations(cal),
+            + interval_evaluations,
         best,
         sensitivity,
         intervals,

@@ -497,8 +497,9 @@ impl Report {
         let _ = writeln!(s, "\n## Fitted plant\n");
         let _ = writeln!(
             s,
-            "*90 % interval*: the values whose objective, profiled over {} values across the \
-             bounds (the others at the fit, {} noise seeds each), rises above its minimum by no \
+            "*90 % interval*: the values whose objective, profiled on a grid of {} values \
+             across the bounds (every other one, and the rest where the verdict changes; the \
+             others at the fit, {} noise seeds each), rises above its minimum by no \
              more than the rise that the rig's noise alone gives at the truth (estimated with \
              the fit's own runs as pseudo-rigs: the *threshold*; method in \
              `crates/lab/src/calibrate/interval.rs`). *Pinned* means that interval is narrower \
