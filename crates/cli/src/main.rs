@@ -219,7 +219,7 @@ enum Command {
         /// Parallel evaluations (default: the number of cores).
         #[arg(long)]
         jobs: Option<usize>,
-        /// Seed of the particle swarm; the same seed gives the same fit.
+        /// Seed of the search (swarm or CMA-ES); the same seed gives the same fit.
         #[arg(long, default_value_t = 0)]
         seed: u64,
         /// No search: the report at this plant file's values of the fitted keys (re-measures a

@@ -66,7 +66,46 @@ fn bad_calibration_files_fail_in_one_line_before_running() {
         "bad_scene.toml",
         &SCENE.replace("duration_s = 2.0", "duration_s = -2.0"),
     );
+    // Plant files for CMA-ES's start: one beyond the bounds, one without the fitted key.
+    write(&d, "far.toml", "[plant.ball]\nviscous_rolling_s = 3.0\n");
+    write(
+        &d,
+        "other_key.toml",
+        "[plant.ball]\nrolling_resistance = 0.001\n",
+    );
     let cases: Vec<(String, String, Vec<&str>)> = vec![
+        (
+            format!("start = \"far.toml\"\n{FIT}"),
+            TARGET.into(),
+            vec!["optimiser.start", "method = \"cmaes\""],
+        ),
+        (
+            format!("method = \"cmaes\"\nstart = \"far.toml\"\n{FIT}"),
+            TARGET.into(),
+            vec![
+                "optimiser.start",
+                "viscous_rolling_s = 3",
+                "outside its bounds",
+            ],
+        ),
+        (
+            format!("method = \"cmaes\"\nstart = \"other_key.toml\"\n{FIT}"),
+            TARGET.into(),
+            vec![
+                "optimiser.start",
+                "no value for plant.ball.viscous_rolling_s",
+            ],
+        ),
+        (
+            format!("method = \"cmaes\"\nstart = \"absent.toml\"\n{FIT}"),
+            TARGET.into(),
+            vec!["optimiser.start", "absent.toml"],
+        ),
+        (
+            format!("method = \"cmaes\"\nstep = 0.0\n{FIT}"),
+            TARGET.into(),
+            vec!["optimiser.step", "(0, 1]", "got 0"],
+        ),
         (
             FIT.replace("viscous_rolling_s", "viscous_rolling"),
             TARGET.into(),

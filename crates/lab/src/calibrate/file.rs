@@ -125,6 +125,15 @@ struct RawOptimiser {
     /// what changes the objective). Default 30.
     #[schemars(extend("x-unit" = "1", "maximum" = 10000))]
     iterations: u64,
+    /// CMA-ES only: a plant file (relative to this file, as `calibrate` writes one) whose
+    /// values of the fitted keys are the search's first mean, to refine an earlier fit.
+    /// Unset: the centre of the bounds.
+    start: Option<PathBuf>,
+    /// CMA-ES only: its first step, as a share of each parameter's bounds. Default 0.3 (from
+    /// the centre, most candidates fall inside the bounds); smaller from a `start` that is
+    /// already near the fit.
+    #[schemars(extend("x-unit" = "1", "exclusiveMinimum" = 0, "maximum" = 1))]
+    step: f64,
 }
 
 impl Default for RawOptimiser {
@@ -133,6 +142,8 @@ impl Default for RawOptimiser {
             method: Method::Swarm,
             particles: 24,
             iterations: 30,
+            start: None,
+            step: super::optimise::CMAES_START_STEP,
         }
     }
 }
@@ -143,7 +154,8 @@ impl Default for RawOptimiser {
 /// many evaluations late in the search as early. `cmaes`: CMA-ES (the `cmaes` crate), a
 /// Gaussian search distribution whose mean, step size and covariance follow the best
 /// candidates of each generation; it starts at the centre of the bounds with a step of
-/// 0.3 of each range (`CMAES_START_STEP`) and learns which parameters trade off.
+/// 0.3 of each range (`step`; or at the values of a `start` plant file) and learns which
+/// parameters trade off.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, JsonSchema, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Method {
@@ -319,6 +331,10 @@ pub struct Calibration {
     pub particles: usize,
     /// Generations after the initial one.
     pub iterations: u64,
+    /// CMA-ES's first mean, in the order of `fit` (`None`: the centre of the bounds).
+    pub start: Option<Vec<f64>>,
+    /// CMA-ES's first step, as a share of each range.
+    pub step: f64,
     /// Panel-noise seeds each candidate runs on ([`super::objective`]).
     pub seeds: usize,
     /// The plant keys fitted, with their bounds.
@@ -382,6 +398,22 @@ impl Calibration {
                 raw.optimiser.iterations
             )));
         }
+        if !(raw.optimiser.step > 0.0 && raw.optimiser.step <= 1.0) {
+            return Err(err(format!(
+                "optimiser.step must be in (0, 1] (a share of each parameter's bounds), got {}",
+                raw.optimiser.step
+            )));
+        }
+        if raw.optimiser.method != Method::Cmaes
+            && (raw.optimiser.start.is_some()
+                || raw.optimiser.step != super::optimise::CMAES_START_STEP)
+        {
+            return Err(err(
+                "optimiser.start and optimiser.step set CMA-ES's first generation: they need \
+                 optimiser.method = \"cmaes\""
+                    .into(),
+            ));
+        }
         let dir = path.parent().unwrap_or(Path::new("."));
         let mut cal = Calibration {
             path: path.to_path_buf(),
@@ -389,6 +421,8 @@ impl Calibration {
             method: raw.optimiser.method,
             particles: raw.optimiser.particles,
             iterations: raw.optimiser.iterations,
+            start: None,
+            step: raw.optimiser.step,
             seeds: raw.objective.seeds,
             fit: Vec::new(),
             scenes: Vec::new(),
@@ -454,6 +488,25 @@ impl Calibration {
                 max: f.max,
                 source: f.source.clone(),
             });
+        }
+        if let Some(start) = &raw.optimiser.start {
+            let file = dir.join(start);
+            let o = overrides::load_plant_file(&file)
+                .map_err(|e| err(format!("optimiser.start: {}", e.0)))?;
+            let values = super::values_in(&cal, &o)
+                .map_err(|e| err(format!("optimiser.start ({}): {e}", start.display())))?;
+            for (f, v) in cal.fit.iter().zip(&values) {
+                if !(f.min..=f.max).contains(v) {
+                    return Err(err(format!(
+                        "optimiser.start ({}): {} = {v} lies outside its bounds {} … {}",
+                        start.display(),
+                        f.key,
+                        f.min,
+                        f.max
+                    )));
+                }
+            }
+            cal.start = Some(values);
         }
         // Each bound must give a value `check` accepts, in every scene.
         for (i, f) in cal.fit.iter().enumerate() {

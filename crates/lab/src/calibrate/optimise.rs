@@ -105,8 +105,18 @@ pub(super) fn reflect(x: f64) -> f64 {
 
 fn cmaes(problem: Problem<'_>, seed: u64) -> Result<(Vec<f64>, f64, usize), String> {
     let cal = problem.cal;
+    let mean: Vec<f64> = match &cal.start {
+        Some(values) => cal
+            .fit
+            .iter()
+            .zip(values)
+            .map(|(f, v)| (v - f.min) / f.range())
+            .collect(),
+        None => vec![0.5; cal.fit.len()],
+    };
     let (unit, cost) = minimise_on_unit_cube(
-        cal.fit.len(),
+        &mean,
+        cal.step,
         cal.particles,
         cal.iterations as usize + 1,
         seed,
@@ -119,12 +129,13 @@ fn cmaes(problem: Problem<'_>, seed: u64) -> Result<(Vec<f64>, f64, usize), Stri
     ))
 }
 
-/// CMA-ES on the unit cube of `d` dimensions: `population` candidates a generation, at most
-/// `generations` generations, evaluated in parallel on the current rayon pool. Returns the
-/// best point evaluated and its value. An evaluation's error (a stop, a scene that fails)
-/// ends the search and is returned.
+/// CMA-ES on the unit cube from `mean` with a first step of `step`: `population` candidates
+/// a generation, at most `generations` generations, evaluated in parallel on the current
+/// rayon pool. Returns the best point evaluated and its value. An evaluation's error (a stop,
+/// a scene that fails) ends the search and is returned.
 pub(super) fn minimise_on_unit_cube(
-    d: usize,
+    mean: &[f64],
+    step: f64,
     population: usize,
     generations: usize,
     seed: u64,
@@ -150,7 +161,7 @@ pub(super) fn minimise_on_unit_cube(
             }
         }
     };
-    let mut state = cmaes::CMAESOptions::new(vec![0.5; d], CMAES_START_STEP)
+    let mut state = cmaes::CMAESOptions::new(mean.to_vec(), step)
         .population_size(population)
         .max_generations(generations)
         .seed(seed)
@@ -201,7 +212,7 @@ fn swarm(problem: Problem<'_>, seed: u64) -> Result<(Vec<f64>, f64, usize), Stri
 
 #[cfg(test)]
 mod tests {
-    use super::{minimise_on_unit_cube, reflect};
+    use super::{CMAES_START_STEP, minimise_on_unit_cube, reflect};
     use std::sync::atomic::{AtomicUsize, Ordering};
 
     /// An ill-conditioned valley (axes scaled 1 : 30, turned 45°) with its minimum near two
@@ -223,7 +234,8 @@ mod tests {
             );
             Ok(valley(u))
         };
-        let (best, value) = minimise_on_unit_cube(3, 8, 60, 5, f).unwrap();
+        let (best, value) =
+            minimise_on_unit_cube(&[0.5; 3], CMAES_START_STEP, 8, 60, 5, f).unwrap();
         assert!(value < 1e-5, "value {value} at {best:?}");
         assert!(
             (best[0] - 0.97).abs() < 2e-3 && (best[1] - 0.04).abs() < 2e-3,
@@ -232,14 +244,35 @@ mod tests {
         // At most the generations asked for.
         assert!(calls.load(Ordering::Relaxed) <= 8 * 60);
         // The same seed, the same search.
-        let again = minimise_on_unit_cube(3, 8, 60, 5, |u| Ok(valley(u))).unwrap();
+        let again = minimise_on_unit_cube(&[0.5; 3], CMAES_START_STEP, 8, 60, 5, |u| Ok(valley(u)))
+            .unwrap();
         assert_eq!((best, value), again);
+    }
+
+    #[test]
+    fn cmaes_starts_at_the_given_mean_with_the_given_step() {
+        let first: std::sync::Mutex<Vec<Vec<f64>>> = std::sync::Mutex::new(Vec::new());
+        let start = [0.8, 0.1, 0.5];
+        let (best, _) = minimise_on_unit_cube(&start, 0.02, 6, 3, 2, |u| {
+            first.lock().unwrap().push(u.to_vec());
+            Ok(valley(u))
+        })
+        .unwrap();
+        let seen = first.into_inner().unwrap();
+        // The first generation (6 candidates) lies within 5 steps of the start on every axis.
+        for u in &seen[..6] {
+            for (x, m) in u.iter().zip(start) {
+                assert!((x - m).abs() < 0.1, "{u:?} far from {start:?}");
+            }
+        }
+        // Three generations of small steps stay near the start, far from the valley's floor.
+        assert!((best[0] - 0.8).abs() < 0.15, "{best:?}");
     }
 
     #[test]
     fn an_evaluation_error_ends_the_search_with_that_error() {
         let calls = AtomicUsize::new(0);
-        let r = minimise_on_unit_cube(2, 6, 50, 1, |u| {
+        let r = minimise_on_unit_cube(&[0.5; 2], CMAES_START_STEP, 6, 50, 1, |u| {
             if calls.fetch_add(1, Ordering::Relaxed) >= 10 {
                 Err("stopped".to_string())
             } else {
@@ -249,7 +282,7 @@ mod tests {
         assert_eq!(r, Err("stopped".to_string()));
         // It stopped within the generation the error came in.
         assert!(calls.load(Ordering::Relaxed) <= 18);
-        let r = minimise_on_unit_cube(2, 6, 50, 1, |_| Ok(f64::NAN));
+        let r = minimise_on_unit_cube(&[0.5; 2], CMAES_START_STEP, 6, 50, 1, |_| Ok(f64::NAN));
         assert!(r.unwrap_err().contains("NaN"));
     }
 

@@ -265,8 +265,8 @@ def calibrate(calibration, *, out="out/calibration", jobs=None, seed=0, at=None,
     """Fits a calibration file as ``ballplate calibrate`` does and writes ``OUT/plant.toml``,
     ``OUT/report.md`` and ``OUT/report.json`` (``out=None``: no files).
 
-    ``seed``: the particle swarm's (the same seed gives the same fit). ``at``: a plant file;
-    no search, the report at its values of the fitted keys (``--at``). ``jobs``: parallel
+    ``seed``: the search's, swarm or CMA-ES (the same seed gives the same fit). ``at``: a
+    plant file; no search, the report at its values of the fitted keys (``--at``). ``jobs``: parallel
     evaluations. ``set``/``plant``: the base lab (``--set``, ``--plant``). Ctrl-C stops the
     search once the evaluations in flight end and writes nothing.
     """
