@@ -476,12 +476,12 @@ fn cmaes_fits_within_its_generations_and_repeats_itself() {
         .as_f64()
         .unwrap();
     assert!((0.0..=1.0).contains(&fitted), "{fitted}");
-    // At most 4 candidates × (1 + 2) generations, then the best point again, its one- or
+    // At most the start and 4 candidates × (1 + 2) generations, then the best point again, its one- or
     // two-sided profile, and the intervals' grid (coarse, and fine where it matters) and the fit.
     let evaluations = a["evaluations"].as_u64().unwrap();
     let (coarse, grid) = interval_grid();
     assert!(
-        (1 + 1 + 1 + coarse + 1..=12 + 1 + 2 + grid + 1).contains(&evaluations),
+        (1 + 1 + 1 + coarse + 1..=13 + 1 + 2 + grid + 1).contains(&evaluations),
         "{evaluations} evaluations"
     );
     let report = std::fs::read_to_string(d.join("a").join("report.md")).unwrap();

@@ -77,7 +77,13 @@ pub struct Fit {
 /// Objective evaluations a calibration makes at most: the search's (CMA-ES may end sooner), the re-run of the best point, the
 /// profile's two per parameter and the intervals' grid.
 pub fn planned_evaluations(cal: &Calibration) -> usize {
-    cal.particles * (cal.iterations as usize + 1) + assessment_evaluations(cal)
+    search_evaluations(cal) + assessment_evaluations(cal)
+}
+
+/// Objective evaluations the search makes at most: every generation's candidates, and for
+/// CMA-ES its first mean.
+pub fn search_evaluations(cal: &Calibration) -> usize {
+    cal.particles * (cal.iterations as usize + 1) + usize::from(cal.method == Method::Cmaes)
 }
 
 /// Steps of the assessment at given values (`--at`): the point, its ±step profile, the
@@ -138,7 +144,7 @@ pub fn search(
     let problem = Problem {
         cal,
         evaluations: AtomicUsize::new(0),
-        planned: cal.particles * (cal.iterations as usize + 1),
+        planned: search_evaluations(cal),
         best: Mutex::new(f64::INFINITY),
         progress,
         stop: None,

@@ -131,8 +131,9 @@ fn cmaes(problem: Problem<'_>, seed: u64) -> Result<(Vec<f64>, f64, usize), Stri
 
 /// CMA-ES on the unit cube from `mean` with a first step of `step`: `population` candidates
 /// a generation, at most `generations` generations, evaluated in parallel on the current
-/// rayon pool. Returns the best point evaluated and its value. An evaluation's error (a stop,
-/// a scene that fails) ends the search and is returned.
+/// rayon pool, after `mean` itself. Returns the best point evaluated and its value, so a
+/// search started at an earlier fit never ends worse than it began (on this objective). An
+/// evaluation's error (a stop, a scene that fails) ends the search and is returned.
 pub(super) fn minimise_on_unit_cube(
     mean: &[f64],
     step: f64,
@@ -141,6 +142,8 @@ pub(super) fn minimise_on_unit_cube(
     seed: u64,
     f: impl Fn(&[f64]) -> Result<f64, String> + Sync,
 ) -> Result<(Vec<f64>, f64), String> {
+    // The mean itself first: CMA-ES samples around it and need not evaluate it.
+    let at_mean = f(mean)?;
     // CMA-ES hears of an error as an invalid value and stops; the error is kept here.
     let failure: Mutex<Option<String>> = Mutex::new(None);
     let objective = |x: &cmaes::DVector<f64>| -> f64 {
@@ -178,7 +181,11 @@ pub(super) fn minimise_on_unit_cube(
     if let Some(e) = failure.into_inner().map_err(|_| "an evaluation panicked")? {
         return Err(e);
     }
-    best.ok_or_else(|| "CMA-ES found no best point".to_string())
+    match best {
+        Some((point, value)) if value < at_mean => Ok((point, value)),
+        _ if at_mean.is_finite() => Ok((mean.to_vec(), at_mean)),
+        _ => Err(format!("the objective was {at_mean} at {mean:?}")),
+    }
 }
 
 /// Runs the swarm; returns the best plant values found and its objective.
@@ -241,8 +248,8 @@ mod tests {
             (best[0] - 0.97).abs() < 2e-3 && (best[1] - 0.04).abs() < 2e-3,
             "{best:?}"
         );
-        // At most the generations asked for.
-        assert!(calls.load(Ordering::Relaxed) <= 8 * 60);
+        // At most the generations asked for, after the start.
+        assert!(calls.load(Ordering::Relaxed) <= 1 + 8 * 60);
         // The same seed, the same search.
         let again = minimise_on_unit_cube(&[0.5; 3], CMAES_START_STEP, 8, 60, 5, |u| Ok(valley(u)))
             .unwrap();
@@ -259,14 +266,21 @@ mod tests {
         })
         .unwrap();
         let seen = first.into_inner().unwrap();
-        // The first generation (6 candidates) lies within 5 steps of the start on every axis.
-        for u in &seen[..6] {
+        // The first generation (6 candidates, after the start) lies within 5 steps of the
+        // start on every axis.
+        for u in &seen[1..7] {
             for (x, m) in u.iter().zip(start) {
                 assert!((x - m).abs() < 0.1, "{u:?} far from {start:?}");
             }
         }
         // Three generations of small steps stay near the start, far from the valley's floor.
         assert!((best[0] - 0.8).abs() < 0.15, "{best:?}");
+        // The start is the search's first candidate.
+        assert_eq!(seen[0], start.to_vec());
+        // Started at the minimum, the search returns it: nothing it samples is better.
+        let floor = [0.97, 0.04, 0.5];
+        let (best, value) = minimise_on_unit_cube(&floor, 0.2, 6, 3, 2, |u| Ok(valley(u))).unwrap();
+        assert_eq!((best, value), (floor.to_vec(), valley(&floor)));
     }
 
     #[test]
@@ -280,8 +294,8 @@ mod tests {
             }
         });
         assert_eq!(r, Err("stopped".to_string()));
-        // It stopped within the generation the error came in.
-        assert!(calls.load(Ordering::Relaxed) <= 18);
+        // It stopped within the generation the error came in (the start, then 6 a generation).
+        assert!(calls.load(Ordering::Relaxed) <= 19);
         let r = minimise_on_unit_cube(&[0.5; 2], CMAES_START_STEP, 6, 50, 1, |_| Ok(f64::NAN));
         assert!(r.unwrap_err().contains("NaN"));
     }
