@@ -24,6 +24,7 @@ use super::trajectory::Recorded;
 use crate::metrics::Metrics;
 use crate::runner;
 use crate::trace::TraceRow;
+use rayon::prelude::*;
 
 /// One scene's run inside an evaluation.
 #[derive(Clone, Debug)]
@@ -143,11 +144,28 @@ pub fn simulate(cal: &Calibration, x: &[f64], seeds: usize) -> Result<Sims, Stri
         runs: Vec::with_capacity(seeds),
         first: Vec::new(),
     };
+    // Every (seed, scene) run in parallel too: a lone candidate (CMA-ES's first mean, a
+    // profile's last values) then still keeps every core busy. Each run is deterministic, so
+    // the order they finish in changes nothing.
+    let pairs: Vec<(usize, usize)> = (0..seeds)
+        .flat_map(|k| (0..scenes.len()).map(move |j| (k, j)))
+        .collect();
+    let mut done: Vec<runner::RunResult> = pairs
+        .par_iter()
+        .map(|&(k, j)| {
+            let scene = &scenes[j];
+            let seed_k = sims.needed[j]
+                .1
+                .unwrap_or(scene.seed)
+                .wrapping_add(k as u64);
+            runner::run(scene, Some(seed_k)).map_err(|e| format!("{}: {e}", scene.name))
+        })
+        .collect::<Result<_, String>>()?;
+    done.reverse();
     for k in 0..seeds {
         let mut runs = Vec::with_capacity(scenes.len());
-        for (scene, &(i, seed)) in scenes.iter().zip(&sims.needed) {
-            let seed_k = seed.unwrap_or(scene.seed).wrapping_add(k as u64);
-            let r = runner::run(scene, Some(seed_k)).map_err(|e| format!("{}: {e}", scene.name))?;
+        for &(i, seed) in &sims.needed {
+            let r = done.pop().ok_or("a run went missing")?;
             if k == 0 {
                 sims.first.push(SceneRun {
                     scene: i,
