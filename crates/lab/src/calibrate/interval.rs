@@ -224,7 +224,7 @@ pub fn intervals(
     // Then the fine grid's values between neighbours that the coarse profile judges
     // differently (one accepted, one rejected): only there does the finer step move an end.
     let first = judge(cal, &grid, &at_fit, k);
-    let mut refine: Vec<(usize, usize)> = (0..cal.fit.len())
+    let refine: Vec<(usize, usize)> = (0..cal.fit.len())
         .flat_map(|i| {
             let profile = profile_of(i, &points, values[i], grid_value, grid.len());
             let accepted = |c: usize| first.rig[c] - first.min <= first.threshold;
@@ -243,18 +243,16 @@ pub fn intervals(
                 .collect::<Vec<_>>()
         })
         .collect();
-    refine.dedup();
     grid.extend(profile_runs(&refine)?);
     points.extend(refine);
-    let judged = judge(cal, &grid, &at_fit, k);
-    let fit_index = grid.len();
-    let candidates: Vec<&Sims> = grid.iter().chain(std::iter::once(&at_fit)).collect();
     let Judged {
         rig,
         min,
         threshold,
         misfit,
-    } = judged;
+    } = judge(cal, &grid, &at_fit, k);
+    let fit_index = grid.len();
+    let candidates: Vec<&Sims> = grid.iter().chain(std::iter::once(&at_fit)).collect();
     // Indices into `candidates`, the fit first.
     let mut plausible: Vec<usize> = vec![fit_index];
     let intervals = cal

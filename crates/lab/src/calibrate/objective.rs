@@ -150,7 +150,7 @@ pub fn simulate(cal: &Calibration, x: &[f64], seeds: usize) -> Result<Sims, Stri
     let pairs: Vec<(usize, usize)> = (0..seeds)
         .flat_map(|k| (0..scenes.len()).map(move |j| (k, j)))
         .collect();
-    let mut done: Vec<runner::RunResult> = pairs
+    let done: Vec<runner::RunResult> = pairs
         .par_iter()
         .map(|&(k, j)| {
             let scene = &scenes[j];
@@ -161,11 +161,12 @@ pub fn simulate(cal: &Calibration, x: &[f64], seeds: usize) -> Result<Sims, Stri
             runner::run(scene, Some(seed_k)).map_err(|e| format!("{}: {e}", scene.name))
         })
         .collect::<Result<_, String>>()?;
-    done.reverse();
+    // In the order of `pairs`: seed by seed, scene by scene.
+    let mut done = done.into_iter();
     for k in 0..seeds {
         let mut runs = Vec::with_capacity(scenes.len());
         for &(i, seed) in &sims.needed {
-            let r = done.pop().ok_or("a run went missing")?;
+            let r = done.next().ok_or("a run went missing")?;
             if k == 0 {
                 sims.first.push(SceneRun {
                     scene: i,
