@@ -87,6 +87,12 @@ enum Command {
         #[arg(long, value_name = "PORT", requires = "serve",
               default_value_t = ballplate_record::live::DEFAULT_WEB_VIEWER_PORT)]
         web_viewer_port: u16,
+        /// --serve: the address both servers listen on. By default this machine only
+        /// (127.0.0.1); 0.0.0.0 (or an interface's address) serves the run to the network,
+        /// where anyone who reaches the ports can open it.
+        #[arg(long, value_name = "ADDR", requires = "serve",
+              default_value_t = ballplate_record::live::DEFAULT_SERVE_ADDR)]
+        bind: std::net::IpAddr,
     },
     /// Run every paper figure scene and print Tables 3 and 4 side by side with the paper.
     Replay {
@@ -359,10 +365,12 @@ fn main() -> ExitCode {
             serve,
             port,
             web_viewer_port,
+            bind,
         } => lab.overrides().and_then(|o| {
             let live = match (connect, serve) {
                 (Some(url), _) => Some(ballplate_record::Live::Connect(url)),
                 (None, true) => Some(ballplate_record::Live::Serve {
+                    bind,
                     grpc_port: port,
                     web_port: web_viewer_port,
                 }),

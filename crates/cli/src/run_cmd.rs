@@ -1,6 +1,6 @@
 //! `ballplate run <scene.toml> [--set KEY=VALUE]... [--rrd FILE] [--csv FILE] [--seed N]
 //! [--rate control|physics] [--json] [--pil] [--connect [URL] | --serve [--port P]
-//! [--web-viewer-port P]]` and `ballplate check <scene.toml> [--set KEY=VALUE]...`.
+//! [--web-viewer-port P] [--bind ADDR]]` and `ballplate check <scene.toml> [--set KEY=VALUE]...`.
 
 use crate::output::ready_file;
 use crate::{Failure, interrupt};

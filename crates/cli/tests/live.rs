@@ -336,3 +336,68 @@ fn connect_at_the_physics_rate_writes_the_same_data_as_a_plain_run() {
     );
     assert_eq!(server.interrupt(), Some(0));
 }
+
+/// The local addresses of the sockets listening on TCP `port` on this machine, from the
+/// kernel's tables (`/proc/net/tcp`, `tcp6`): what `ss -ltn` shows.
+#[cfg(target_os = "linux")]
+fn listening_on(port: u16) -> Vec<String> {
+    let mut found = Vec::new();
+    for table in ["/proc/net/tcp", "/proc/net/tcp6"] {
+        let Ok(text) = std::fs::read_to_string(table) else {
+            continue;
+        };
+        for line in text.lines().skip(1) {
+            let f: Vec<&str> = line.split_whitespace().collect();
+            // local_address is HEXIP:HEXPORT; state 0A is LISTEN.
+            let (Some(local), Some(&"0A")) = (f.get(1), f.get(3)) else {
+                continue;
+            };
+            let Some((ip, p)) = local.split_once(':') else {
+                continue;
+            };
+            if u16::from_str_radix(p, 16) != Ok(port) {
+                continue;
+            }
+            found.push(match ip.len() {
+                // IPv4, in the kernel's byte order (little-endian on this machine's word).
+                8 => {
+                    let v = u32::from_str_radix(ip, 16).unwrap();
+                    std::net::Ipv4Addr::from(v.to_le_bytes()).to_string()
+                }
+                _ => format!("ipv6:{ip}"),
+            });
+        }
+    }
+    found
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn serve_listens_on_the_loopback_unless_bound_elsewhere() {
+    let dir = scratch("live-bind");
+    let scene = short_scene(&dir);
+    let scene = scene.to_str().unwrap();
+
+    // By default both servers listen on 127.0.0.1 only, and the URLs say so.
+    let (grpc, web) = (free_port(), free_port());
+    let mut server = Server::serve(scene, grpc, web, &[]);
+    let line = server.wait_serving();
+    assert_eq!(listening_on(grpc), ["127.0.0.1"], "gRPC server");
+    assert_eq!(listening_on(web), ["127.0.0.1"], "web viewer");
+    assert!(line.contains(&format!("http://127.0.0.1:{web}")), "{line}");
+    assert_eq!(server.interrupt(), Some(0));
+
+    // --bind 0.0.0.0 serves to the network, and the page names this machine, not the
+    // browser's own loopback.
+    let (grpc, web) = (free_port(), free_port());
+    let mut server = Server::serve(scene, grpc, web, &["--bind", "0.0.0.0"]);
+    let line = server.wait_serving();
+    assert_eq!(listening_on(grpc), ["0.0.0.0"], "gRPC server");
+    assert_eq!(listening_on(web), ["0.0.0.0"], "web viewer");
+    assert!(!line.contains("127.0.0.1"), "{line}");
+    assert_eq!(server.interrupt(), Some(0));
+
+    // A bad address is bad input, before any work.
+    let out = run_within(&["run", scene, "--serve", "--bind", "localhost:80"]);
+    assert_eq!(out.status.code(), Some(2));
+}

@@ -14,7 +14,7 @@
 //! never a hang.
 
 use std::any::Any;
-use std::net::{SocketAddr, TcpListener, TcpStream, ToSocketAddrs as _};
+use std::net::{IpAddr, Ipv4Addr, SocketAddr, TcpListener, TcpStream, ToSocketAddrs as _};
 use std::time::Duration;
 
 use rerun::external::re_uri::RedapUri;
@@ -32,6 +32,11 @@ pub const DEFAULT_GRPC_PORT: u16 = 9876;
 /// The port of the web viewer `--serve` hosts by default (Rerun's own default).
 pub const DEFAULT_WEB_VIEWER_PORT: u16 = 9090;
 
+/// The address `--serve` listens on by default: this machine only. Serving to the network
+/// (`--bind 0.0.0.0`, or one interface's address) is the user's choice, as with TensorBoard's
+/// `--bind_all` and Jupyter's `--ip`: anyone who reaches the port can open the recording.
+pub const DEFAULT_SERVE_ADDR: IpAddr = IpAddr::V4(Ipv4Addr::LOCALHOST);
+
 /// How long [`probe`] waits for a viewer to accept a connection.
 const PROBE_TIMEOUT: Duration = Duration::from_secs(2);
 
@@ -43,8 +48,12 @@ const FLUSH_TIMEOUT: Duration = Duration::from_secs(120);
 pub enum Live {
     /// Stream to the gRPC server of a running viewer at this `rerun+http://HOST:PORT/proxy`.
     Connect(String),
-    /// Host a gRPC server on `grpc_port` (all interfaces) and the web viewer on `web_port`.
+    /// Host a gRPC server on `grpc_port` and the web viewer on `web_port`, both listening on
+    /// `bind` only.
     Serve {
+        /// The address both servers listen on ([`DEFAULT_SERVE_ADDR`] unless the user
+        /// chooses another).
+        bind: IpAddr,
         /// The gRPC port viewers connect to (`rerun --connect rerun+http://HOST:PORT/proxy`).
         grpc_port: u16,
         /// The port of the web viewer's HTTP server (open `http://HOST:PORT` in a browser).
@@ -114,6 +123,7 @@ pub fn probe(live: &Live) -> Result<(), LiveError> {
             )))
         }
         Live::Serve {
+            bind,
             grpc_port,
             web_port,
         } => {
@@ -126,15 +136,45 @@ pub fn probe(live: &Live) -> Result<(), LiveError> {
                 )));
             }
             for (what, port) in [("gRPC server", grpc_port), ("web viewer", web_port)] {
-                TcpListener::bind(("0.0.0.0", *port)).map_err(|e| {
+                TcpListener::bind((*bind, *port)).map_err(|e| {
                     input(format!(
-                        "--serve: cannot host the {what} on port {port} ({e})"
+                        "--serve: cannot host the {what} on {} ({e})",
+                        SocketAddr::new(*bind, *port)
                     ))
                 })?;
             }
             Ok(())
         }
     }
+}
+
+/// The host part of the URLs a server listening on `bind` is reached at: the address itself,
+/// or for every interface (`0.0.0.0`, `::`) this machine's name.
+fn url_host(bind: IpAddr) -> String {
+    match bind {
+        IpAddr::V4(a) if !a.is_unspecified() => a.to_string(),
+        IpAddr::V6(a) if !a.is_unspecified() => format!("[{a}]"),
+        _ => host_name().unwrap_or_else(|| "127.0.0.1".to_string()),
+    }
+}
+
+/// This machine's host name, as `hostname` prints it.
+#[cfg(unix)]
+fn host_name() -> Option<String> {
+    let mut buf = [0u8; 256];
+    // SAFETY: the buffer is valid for its length; gethostname writes at most that many bytes.
+    let rc = unsafe { libc::gethostname(buf.as_mut_ptr().cast(), buf.len()) };
+    if rc != 0 {
+        return None;
+    }
+    let end = buf.iter().position(|&b| b == 0)?;
+    let name = std::str::from_utf8(&buf[..end]).ok()?;
+    (!name.is_empty()).then(|| name.to_string())
+}
+
+#[cfg(not(unix))]
+fn host_name() -> Option<String> {
+    None
 }
 
 /// `text` with every byte but ASCII letters and digits written `%XX`, as a URL's query wants it.
@@ -185,6 +225,7 @@ impl Stream {
                 url.clone()
             }
             Live::Serve {
+                bind,
                 grpc_port,
                 web_port,
             } => {
@@ -192,11 +233,21 @@ impl Stream {
                     memory_limit: MemoryLimit::from_fraction_of_total(0.25),
                     ..Default::default()
                 };
+                let bind_ip = bind.to_string();
                 let server =
-                    rerun::grpc_server::GrpcServerSink::new("0.0.0.0", *grpc_port, options)
-                        .map_err(|e| input(format!("--serve: port {grpc_port}: {e}")))?;
-                let grpc_url = format!("rerun+http://127.0.0.1:{grpc_port}/proxy");
+                    rerun::grpc_server::GrpcServerSink::new(&bind_ip, *grpc_port, options)
+                        .map_err(|e| {
+                            input(format!(
+                                "--serve: {}: {e}",
+                                SocketAddr::new(*bind, *grpc_port)
+                            ))
+                        })?;
+                // The URLs name the address served on, so a browser elsewhere connects to
+                // this machine and not to its own.
+                let host = url_host(*bind);
+                let grpc_url = format!("rerun+http://{host}:{grpc_port}/proxy");
                 let viewer = rerun::serve_web_viewer(WebViewerConfig {
+                    bind_ip,
                     web_port: (*web_port).into(),
                     connect_to: vec![grpc_url.clone()],
                     open_browser: false,
@@ -204,10 +255,14 @@ impl Stream {
                 })
                 .map_err(|e| {
                     input(format!(
-                        "--serve: cannot host the web viewer on port {web_port} ({e})"
+                        "--serve: cannot host the web viewer on {} ({e})",
+                        SocketAddr::new(*bind, *web_port)
                     ))
                 })?;
-                let page = format!("{}?url={}", viewer.server_url(), percent_encoded(&grpc_url));
+                let page = format!(
+                    "http://{host}:{web_port}?url={}",
+                    percent_encoded(&grpc_url)
+                );
                 sinks.push(Box::new(server));
                 web = Some(Box::new(viewer) as Box<dyn Any>);
                 web_page = Some(page);
