@@ -59,7 +59,10 @@ pub fn run(
         let sc = &replay.scores;
         println!(
             "\nAgainst the paper: Spearman ρ of Table 3's ISE sums {}, settling pattern {} of {} (both axes right), claims {} of {}",
-            sc.spearman.map_or("–".into(), |r| format!("{r:.2}")),
+            match sc.spearman {
+                Ok(r) => format!("{r:.2}"),
+                Err(why) => format!("undefined ({})", why.as_str()),
+            },
             sc.pattern_right,
             sc.pattern_of,
             sc.claims_hold,

@@ -452,3 +452,30 @@ fn replay_set_changes_the_shared_lab_and_keeps_the_controllers() {
     let malformed = ballplate(&["run", "scenes/paper/fig05_mpc3.toml", "--set", "lag"]);
     assert_bad_input(&malformed, &["KEY=VALUE"]);
 }
+
+#[test]
+fn replay_says_a_ranking_of_ties_is_undefined() {
+    // A ball too light for the panel to register: no reading in any run, nine equal ISE sums,
+    // so Table 3's ordering has nothing to compare. That is said, never printed as NaN.
+    let dir = scratch("replay-ties");
+    let args = [
+        "replay",
+        "--out",
+        dir.to_str().unwrap(),
+        "--set",
+        "plant.physics.gravity_m_s2=3.5",
+        "--set",
+        "duration_s=3",
+    ];
+    let out = ballplate(&args);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("Spearman ρ of Table 3's ISE sums undefined (all values tie)"),
+        "{text}"
+    );
+    assert!(!text.contains("NaN"), "{text}");
+    let v = json(&ballplate(&[&args[..], &["--json"]].concat()));
+    assert!(v["scores"]["spearman_ise"].is_null(), "{}", v["scores"]);
+    assert_eq!(v["scores"]["spearman_ise_undefined"], "all values tie");
+}

@@ -15,6 +15,7 @@ pub mod overrides;
 pub mod paper;
 pub mod parallel;
 pub mod pil;
+pub mod ranking;
 pub mod replay;
 pub mod rig_log;
 pub mod runner;

@@ -46,8 +46,9 @@ pub struct ReplayRun {
 /// How the replay compares with the paper as a whole.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scores {
-    /// Spearman's ρ between the paper's and the twin's ISE sums (Table 3).
-    pub spearman: Option<f64>,
+    /// Spearman's ρ between the paper's and the twin's ISE sums (Table 3), or why it is
+    /// undefined (the twin's sums all tie when no run ever saw the ball, for instance).
+    pub spearman: Result<f64, crate::ranking::Undefined>,
     /// Controllers whose settles / never-settles matches Table 4 on both axes.
     pub pattern_right: usize,
     /// Controllers Table 4 has.
@@ -149,7 +150,8 @@ impl Replay {
             })).collect::<Vec<_>>(),
             "verdicts": self.verdicts,
             "scores": {
-                "spearman_ise": s.spearman,
+                "spearman_ise": s.spearman.ok(),
+                "spearman_ise_undefined": s.spearman.err().map(|u| u.as_str()),
                 "settling_pattern": {"right": s.pattern_right, "of": s.pattern_of},
                 "claims": {"hold": s.claims_hold, "of": self.verdicts.len()},
             },
@@ -176,7 +178,7 @@ pub fn scores(runs: &[ReplayRun], verdicts: &[Verdict]) -> Scores {
         }
     }
     Scores {
-        spearman: crate::calibrate::report::spearman(&paper_sum, &twin_sum),
+        spearman: crate::ranking::spearman(&paper_sum, &twin_sum),
         pattern_right: right,
         pattern_of: of,
         claims_hold: verdicts.iter().filter(|v| v.holds).count(),

@@ -101,9 +101,12 @@ impl Replay {
     fn __repr__(&self) -> String {
         let s = &self.replay.scores;
         format!(
-            "Replay(runs={}, spearman_ise={:?}, settling_pattern={}/{}, claims={}/{})",
+            "Replay(runs={}, spearman_ise={}, settling_pattern={}/{}, claims={}/{})",
             self.replay.runs.len(),
-            s.spearman,
+            match s.spearman {
+                Ok(r) => format!("{r:.3}"),
+                Err(why) => format!("undefined ({})", why.as_str()),
+            },
             s.pattern_right,
             s.pattern_of,
             s.claims_hold,

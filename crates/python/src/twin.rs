@@ -142,6 +142,11 @@ impl Twin {
         record: Option<PyRef<'_, TickRecord>>,
     ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>)> {
         let command = match (angles, compare) {
+            (Some(a), None) if !a.iter().all(|v| v.is_finite()) => {
+                return Err(PyValueError::new_err(format!(
+                    "step: angles must be finite servo-arm angles [phi, theta] (rad), got {a:?}"
+                )));
+            }
             (Some(a), None) => Command::ServoAngles(a),
             (None, Some(c)) => Command::Compare(c),
             _ => {

@@ -87,6 +87,15 @@ def test_actions_clip_or_refuse_and_nan_is_refused():
     strict.step(strict.action_space.high)
 
 
+def test_step_before_any_reset_is_refused():
+    # The unwrapped environment has no order-enforcing wrapper: it refuses by itself.
+    env = make().unwrapped
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step(np.zeros(2, np.float32))
+    env.reset(seed=0)
+    env.step(np.zeros(2, np.float32))
+
+
 def test_truncated_at_duration_terminated_off_the_plate():
     env = make()
     env.reset(seed=0)

@@ -83,3 +83,15 @@ def test_step_needs_one_command():
         twin.step(angles=[0, 0], compare=[1500, 1500])
     with pytest.raises(ValueError):
         ballplate.Twin(MPC3, set={"plant.servo.nope": 1})
+
+
+@pytest.mark.parametrize("bad", [[np.nan, 0.0], [0.0, np.inf], [-np.inf, np.nan]])
+def test_step_refuses_non_finite_angles_as_the_env_does(bad):
+    twin = ballplate.Twin(MPC3, set={"duration_s": 1})
+    k = twin.period()["k"]
+    with pytest.raises(ValueError, match="finite"):
+        twin.step(angles=bad)
+    # Refused before the twin moved: the same period is still the next one.
+    assert twin.period()["k"] == k
+    twin.step(angles=[0.0, 0.0])
+    assert twin.period()["k"] == k + 1

@@ -8,6 +8,7 @@ use super::file::{Calibration, Observed};
 use super::metric::{Measured, Metric};
 use super::{Fit, Sensitivity};
 use crate::overrides;
+use crate::ranking::spearman;
 use crate::verdict::{self, Verdict};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -166,40 +167,6 @@ fn json_observed(v: Observed) -> serde_json::Value {
         Observed::Number(x) => serde_json::json!(x),
         Observed::Flag(b) => serde_json::json!(b),
     }
-}
-
-/// Ranks with ties averaged, 1-based.
-fn ranks(v: &[f64]) -> Vec<f64> {
-    let mut idx: Vec<usize> = (0..v.len()).collect();
-    idx.sort_by(|&a, &b| v[a].total_cmp(&v[b]));
-    let mut r = vec![0.0; v.len()];
-    let mut i = 0;
-    while i < idx.len() {
-        let mut j = i;
-        while j + 1 < idx.len() && v[idx[j + 1]] == v[idx[i]] {
-            j += 1;
-        }
-        let avg = (i + j) as f64 / 2.0 + 1.0;
-        for k in i..=j {
-            r[idx[k]] = avg;
-        }
-        i = j + 1;
-    }
-    r
-}
-
-/// Spearman's rank correlation (Pearson's on the ranks); `None` below three pairs.
-pub fn spearman(a: &[f64], b: &[f64]) -> Option<f64> {
-    if a.len() < 3 || a.len() != b.len() {
-        return None;
-    }
-    let (ra, rb) = (ranks(a), ranks(b));
-    let n = ra.len() as f64;
-    let (ma, mb) = (ra.iter().sum::<f64>() / n, rb.iter().sum::<f64>() / n);
-    let cov: f64 = ra.iter().zip(&rb).map(|(x, y)| (x - ma) * (y - mb)).sum();
-    let va: f64 = ra.iter().map(|x| (x - ma).powi(2)).sum();
-    let vb: f64 = rb.iter().map(|y| (y - mb).powi(2)).sum();
-    Some(cov / (va * vb).sqrt())
 }
 
 /// The plant fragment: the base `plant.*` overrides and the fitted keys, each written with
@@ -383,7 +350,7 @@ impl Report {
             parameters,
             targets,
             trajectories,
-            spearman_ise: spearman(&observed_sum, &measured_sum),
+            spearman_ise: spearman(&observed_sum, &measured_sum).ok(),
             settle_flags,
             settle_flags_held_out,
             held_out_inside_prediction,
@@ -759,21 +726,5 @@ impl Report {
         write_file(&out.join("plant.toml"), self.plant_toml.as_bytes())?;
         write_file(&out.join("report.md"), self.to_markdown().as_bytes())?;
         write_file(&out.join("report.json"), format!("{text}\n").as_bytes())
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::spearman;
-
-    #[test]
-    fn spearman_of_orders_and_ties() {
-        let a = [1.0, 2.0, 3.0, 4.0];
-        assert_eq!(spearman(&a, &[10.0, 20.0, 30.0, 40.0]), Some(1.0));
-        assert_eq!(spearman(&a, &[4.0, 3.0, 2.0, 1.0]), Some(-1.0));
-        // Ranks 1, 2.5, 2.5, 4 against 1..4: Pearson on ranks = 0.9487.
-        let r = spearman(&a, &[1.0, 5.0, 5.0, 9.0]).unwrap();
-        assert!((r - 0.948_683_298).abs() < 1e-6, "{r}");
-        assert_eq!(spearman(&a[..2], &a[..2]), None);
     }
 }

@@ -61,7 +61,9 @@ class Replay:
 
     @property
     def scores(self) -> dict:
-        """``spearman_ise``, ``settling_pattern`` {right, of}, ``claims`` {hold, of}."""
+        """``spearman_ise`` (None when undefined, with ``spearman_ise_undefined`` saying why:
+        "all values tie" when the twin's nine ISE sums are equal), ``settling_pattern`` {right,
+        of}, ``claims`` {hold, of}."""
         return self.json["scores"]
 
     @property
