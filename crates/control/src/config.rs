@@ -212,6 +212,41 @@ pub struct LoopConfig {
     pub supervision: Supervision,
 }
 
+/// The paper's loop around a law: everything of a [`LoopConfig`] but the controller's gains.
+/// What [`crate::ControlLoop::with_law`] takes for a law of its own.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LoopSettings {
+    /// The discrete model the estimator (and a law that predicts) uses.
+    pub model: DiscreteModel,
+    /// ADC counts → metres.
+    pub calibration: PanelCalibration,
+    /// The panel sample filters.
+    pub filters: FilterConfig,
+    /// The Kalman gain.
+    pub kalman: KalmanConfig,
+    /// The limits of the projection (eq. 36).
+    pub constraints: Constraints,
+    /// Servo-arm angles → timer compare values (Listing 1).
+    pub pwm: PwmScaling,
+    /// The supervision rules (ball lost, dead axis).
+    pub supervision: Supervision,
+}
+
+impl LoopConfig {
+    /// The loop's settings, without the controller's gains.
+    pub fn settings(&self) -> LoopSettings {
+        LoopSettings {
+            model: self.model,
+            calibration: self.calibration,
+            filters: self.filters,
+            kalman: self.kalman,
+            constraints: self.constraints,
+            pwm: self.pwm,
+            supervision: self.supervision,
+        }
+    }
+}
+
 impl PwmScaling {
     /// The paper's board (Listing 1): 10 ticks per degree, offsets 1150 (x) and 1100 (y),
     /// clamped at 1300 above; 900 below is the servo's shortest pulse.

@@ -1,6 +1,10 @@
-//! The three controller families of §5. Each turns the estimate and set-point into the
-//! unconstrained move Δu(k|k); the projection of eq. 36 follows in the tick.
+//! The paper's controller families of §5 as control laws (`crate::law`), and the open loop.
+//! Each turns the estimate and set-point into a target u(k) or a move Δu(k|k); the loop
+//! around them (`crate::ControlLoop`) projects it (eq. 36) and scales it for the timer.
+//! [`preset::PresetLaw`] chooses among them from a configuration's gains.
 
 pub mod mpc;
+pub mod open_loop;
 pub mod pid;
+pub mod preset;
 pub mod state_feedback;

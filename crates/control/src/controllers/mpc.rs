@@ -7,6 +7,8 @@
 //!   law collapses to Δu = K_sp (y_sp − d) − K_x x − K_v (B u(k−1) + ν).
 
 use crate::config::{DiscreteModel, MpcLaw, MpcLiteral, MpcReduced};
+use crate::kalman::Kalman;
+use crate::law::{Action, ControlLaw, LawInputs};
 use crate::linalg::{add, is_decoupled, mat_vec, mat_vec_if, sub};
 
 /// Inputs of eq. 34 at instant k.
@@ -99,4 +101,70 @@ fn literal_move(l: &MpcLiteral, model: &DiscreteModel, inp: &MpcInputs, w: &[f32
         }
     }
     du
+}
+
+/// The explicit MPC law (eq. 34) with its disturbance model (eq. 28-29): the move Δu(k|k),
+/// which the loop projects (eq. 36).
+#[derive(Clone, Copy, Debug)]
+pub struct ExplicitMpc {
+    law: MpcLaw,
+    /// The last output disturbance, held while a period has no measurement.
+    d_prev: [f32; 2],
+}
+
+impl ExplicitMpc {
+    /// The law of gains `law`, no disturbance seen yet.
+    pub fn new(law: MpcLaw) -> ExplicitMpc {
+        ExplicitMpc {
+            law,
+            d_prev: [0.0; 2],
+        }
+    }
+}
+
+impl ControlLaw for ExplicitMpc {
+    #[inline]
+    fn control(&mut self, i: &LawInputs<'_>) -> Option<Action> {
+        let x = i.estimate?;
+        // ν(k) = x(k) − A x(k−1) − B u(k−1) (eq. 28), where x(k−1) is the last tick's
+        // estimate, the state the Kalman step started from: its prediction x⁻ is exactly
+        // A x(k−1) + B u(k−1). When the filter started this tick there is no x(k−1), and
+        // x(k) stands in for it.
+        let (nu, b_u) = match i.prediction {
+            Some(p) => (sub(&x, &p.x), p.b_u),
+            None => (
+                Kalman::state_disturbance(i.model, &x, &x, &i.u_prev),
+                mat_vec(&i.model.b, &i.u_prev),
+            ),
+        };
+        let d = match i.measured {
+            [Some(px), Some(py)] => output_disturbance_if(i.model, &[px, py], &x, i.decoupled),
+            _ => self.d_prev,
+        };
+        self.d_prev = d;
+        let inputs = MpcInputs {
+            x,
+            u_prev: i.u_prev,
+            state_disturbance: nu,
+            output_disturbance: d,
+            setpoint: i.setpoint,
+        };
+        Some(Action::Move(explicit_move_given_bu(
+            &self.law,
+            i.model,
+            &inputs,
+            &b_u,
+            i.decoupled,
+        )))
+    }
+
+    #[inline]
+    fn reset(&mut self) {
+        self.d_prev = [0.0; 2];
+    }
+
+    #[inline]
+    fn is_decoupled(&self) -> bool {
+        law_is_decoupled(&self.law)
+    }
 }

@@ -7,6 +7,7 @@
 //! grow while the output sits at a limit and the error pushes it further out.
 
 use crate::config::{Constraints, PidGains};
+use crate::law::{Action, ControlLaw, LawInputs};
 
 /// The two PIDs' memory between ticks: the integrals.
 #[derive(Clone, Copy, Debug, Default)]
@@ -51,6 +52,50 @@ impl PidState {
             u[n] = (g.k * (p_d + self.integral[n])).to_radians();
         }
         u
+    }
+}
+
+/// The PID law: the two single loops of Fig. 6 on the Kalman estimate.
+#[derive(Clone, Copy, Debug)]
+pub struct Pid {
+    gains: PidGains,
+    state: PidState,
+}
+
+impl Pid {
+    /// The law of `gains`, integrals empty.
+    pub fn new(gains: PidGains) -> Pid {
+        Pid {
+            gains,
+            state: PidState::default(),
+        }
+    }
+}
+
+impl ControlLaw for Pid {
+    #[inline]
+    fn control(&mut self, i: &LawInputs<'_>) -> Option<Action> {
+        let x = i.estimate?;
+        // Its anti-windup looks at u_max before the projection (conditional integration).
+        let target = self
+            .state
+            .step(&self.gains, &x, i.setpoint, i.model.ts, i.constraints);
+        Some(Action::Target(target))
+    }
+
+    #[inline]
+    fn reset(&mut self) {
+        self.state = PidState::default();
+    }
+
+    #[inline]
+    fn reset_axis(&mut self, axis: usize) {
+        self.state.reset_axis(axis);
+    }
+
+    #[inline]
+    fn is_decoupled(&self) -> bool {
+        true
     }
 }
 

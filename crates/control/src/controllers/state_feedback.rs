@@ -2,7 +2,8 @@
 //! (eq. 40-42 give K for LQR1-3).
 
 use crate::config::StateFeedbackGains;
-use crate::linalg::mat_vec_if;
+use crate::law::{Action, ControlLaw, LawInputs};
+use crate::linalg::{is_decoupled, mat_vec_if};
 
 /// Servo-arm angles [ϕ, θ] in rad, before projection.
 pub fn state_feedback(
@@ -28,6 +29,37 @@ pub(crate) fn state_feedback_if(
     ];
     let ku = mat_vec_if(&gains.k, &err, decoupled);
     [-ku[0], -ku[1]]
+}
+
+/// The LQR law: u = −K (x − x_sp), no memory.
+#[derive(Clone, Copy, Debug)]
+pub struct StateFeedback {
+    gains: StateFeedbackGains,
+}
+
+impl StateFeedback {
+    /// The law of gain `gains`.
+    pub fn new(gains: StateFeedbackGains) -> StateFeedback {
+        StateFeedback { gains }
+    }
+}
+
+impl ControlLaw for StateFeedback {
+    #[inline]
+    fn control(&mut self, i: &LawInputs<'_>) -> Option<Action> {
+        let x = i.estimate?;
+        Some(Action::Target(state_feedback_if(
+            &self.gains,
+            &x,
+            i.setpoint,
+            i.decoupled,
+        )))
+    }
+
+    #[inline]
+    fn is_decoupled(&self) -> bool {
+        is_decoupled(&self.gains.k)
+    }
 }
 
 #[cfg(test)]
