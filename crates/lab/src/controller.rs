@@ -8,7 +8,7 @@ use crate::runner::Backend;
 use crate::scene::{OpenLoopStep, Scene};
 use ballplate_control::{
     Averaging, Constraints, ControlLoop, Controller, ControllerGains, FilterConfig, LoopConfig,
-    PwmScaling, TickOutput,
+    LoopSettings, PwmScaling, TickOutput,
 };
 use ballplate_design::{
     DesignError, DesignOptions, Discretisation, Geometry, KalmanNoise, MpcForm, Overrides,
@@ -187,6 +187,13 @@ pub fn plan(scene: &Scene) -> Result<ScenePlan, String> {
         open_loop: open_loop.then(|| OpenLoopSchedule(scene.controller.schedule.clone())),
         controller_name: scene.controller.preset.clone(),
     })
+}
+
+/// The paper's loop around a law of one's own on `scene`: the filters, Kalman gain, limits,
+/// PWM scaling and supervision rules its preset runs with, designed for the scene's model —
+/// what [`ballplate_control::ControlLoop::with_law`] takes. Errors name the scene key.
+pub fn loop_settings(scene: &Scene) -> Result<LoopSettings, String> {
+    Ok(plan(scene)?.loop_config.settings())
 }
 
 /// A scene's preset controller — the firmware's `ControlLoop` with the scene's design — on the

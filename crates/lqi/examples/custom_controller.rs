@@ -1,28 +1,36 @@
-//! Your own controller on the twin: the LQI of this crate on a scene's plant, set-points, faults
-//! and seed, recorded and measured exactly as `ballplate run` records and measures the presets.
+//! Your own control law on the twin: a law of this crate (the LQI, or the cascade) in the
+//! paper's loop, on a scene's plant, set-points, faults and seed, recorded and measured exactly
+//! as `ballplate run` records and measures the presets.
 //!
 //! ```sh
 //! cargo run --release --example custom_controller -- scenes/paper/fig11_lqr2.toml \
 //!     --set 'plant.plate.level_error_rad[1]=0.002' --json
+//! cargo run --release --example custom_controller -- scenes/paper/fig05_mpc3.toml --law cascade
 //! ```
 //!
-//! Copy this file and swap [`Lqi`] for your own [`ballplate_control::Controller`].
+//! Copy this file and swap the law for your own [`ballplate_control::ControlLaw`].
 
-use ballplate_lab::controller::design_options;
+use ballplate_control::{ControlLoop, Controller};
+use ballplate_lab::controller::{design_options, loop_settings};
 use ballplate_lab::overrides::{self, load_plant_file, load_scene};
 use ballplate_lab::{Twin, drive};
 use ballplate_lqi::Lqi;
+use ballplate_lqi::cascade::Cascade;
 use ballplate_lqi::design::{WEIGHTS, design_lqi};
 use ballplate_record::{folder_of, probe_folder, write_run_files};
 use clap::Parser;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-/// Runs the LQI example controller on a scene.
+/// Runs an example control law on a scene.
 #[derive(Parser)]
 struct Args {
     /// The scene file (TOML).
     scene: PathBuf,
+    /// The law: `lqi` (LQR with integral action, designed for the scene's plant) or `cascade`
+    /// (v_ref = −2 (x − x_sp), u = −2.5 (ẋ − v_ref) per axis).
+    #[arg(long, default_value = "lqi", value_parser = ["lqi", "cascade"])]
+    law: String,
     /// Replace one scene key, KEY=VALUE (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
@@ -81,17 +89,27 @@ fn run(args: &Args) -> Result<(), (u8, String)> {
         writable(out)?;
     }
 
-    // The controller: designed from the scene's own plant (linkage, T_s, filters, limits).
-    let lqi = design_lqi(&design_options(&scene), &WEIGHTS)
-        .map_err(|e| bad(format!("{}: {e}", args.scene.display())))?;
-    let mut controller = Lqi::new(&lqi.loop_config, lqi.gains);
+    // The law in the paper's loop, with the scene's filters, Kalman gain, limits and PWM.
+    let in_scene = |e: String| bad(format!("{}: {e}", args.scene.display()));
+    let mut controller: Box<dyn Controller> = match args.law.as_str() {
+        "cascade" => Box::new(ControlLoop::with_law(
+            loop_settings(&scene).map_err(in_scene)?,
+            Cascade { k_p: 2.0, k_v: 2.5 },
+        )),
+        // Designed from the scene's own plant (linkage, T_s).
+        _ => {
+            let lqi = design_lqi(&design_options(&scene), &WEIGHTS)
+                .map_err(|e| in_scene(e.to_string()))?;
+            Box::new(Lqi::new(&lqi.loop_config, lqi.gains))
+        }
+    };
 
     let mut twin = Twin::new(&scene, args.seed).map_err(bad)?;
-    twin.set_controller_name("lqi");
+    twin.set_controller_name(&args.law);
     if args.rrd.is_some() {
         twin.record_physics_steps();
     }
-    let result = drive(&mut twin, &mut controller, None).map_err(|e| (1, e))?;
+    let result = drive(&mut twin, controller.as_mut(), None).map_err(|e| (1, e))?;
     write_run_files(&scene, &result, args.rrd.as_deref(), args.csv.as_deref())
         .map_err(|e| (1, e.to_string()))?;
 
@@ -100,8 +118,9 @@ fn run(args: &Args) -> Result<(), (u8, String)> {
     } else {
         let m = &result.metrics;
         println!(
-            "{} with lqi: {} after {:.2} s",
+            "{} with {}: {} after {:.2} s",
             result.scene,
+            args.law,
             result.end.as_str(),
             result.duration_s
         );
