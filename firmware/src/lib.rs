@@ -14,6 +14,7 @@ pub mod gains {
 }
 pub mod panel;
 pub mod pil_link;
+pub mod pil_loop;
 pub mod schedule;
 pub mod servo;
 pub mod telemetry_link;

@@ -1,0 +1,163 @@
+//! The processor-in-the-loop image's message loop, written once for every law the images fly
+//! (`src/bin/pil.rs`: the paper's presets; `src/bin/pil_lqi.rs`: the LQI of `crates/lqi`). The
+//! loop around the law is the core's [`ControlLoop`], the very code the twin runs; what differs
+//! between images is only how a law is built from the link's messages ([`PilLaw`]).
+//!
+//! One line per message, each a command letter and hexadecimal 32-bit words (floats as their
+//! IEEE-754 bits, so nothing is rounded on the way; see `ballplate_control::wire`):
+//!
+//! - `C w…`: a loop configuration. Reply `OK` or `ERR`. A law built from the configuration
+//!   alone (the presets) starts at once, at power-up; any other law takes it with its own
+//!   message.
+//! - a law's own messages ([`PilLaw::from_message`], [`PilLaw::adjust`]): `G w…` the LQI's
+//!   gains (builds it at power-up from the last configuration), `M ux uy` the open loop's
+//!   servo-arm angles. Reply `OK` or `ERR`.
+//! - `T sp_x sp_y n x₀ y₀ … x_{n−1} y_{n−1}`: one control period; reply `U` and the tick's
+//!   output words.
+//! - `Q`: exit.
+//!
+//! Lines are parsed as they arrive, so no buffer holds a whole configuration line. Only the
+//! core's semihosting is used: the same image would run on the board under a debugger. After
+//! each tick the image also sends the rig's telemetry frame (`ballplate_control::telemetry`)
+//! on USART1, as the rig firmware does; QEMU writes it wherever `-serial` points (the PIL
+//! runner: `$BALLPLATE_PIL_TELEMETRY`, else nowhere). No allocation; a malformed message is
+//! answered `ERR`.
+
+use crate::pil_link::{Console, hex_line};
+use crate::telemetry_link::Usart1Registers;
+use ballplate_control::controllers::preset::PresetLaw;
+use ballplate_control::law::ControlLaw;
+use ballplate_control::telemetry::{FRAME_MAX, Record, encode_frame};
+use ballplate_control::wire::{CONFIG_WORDS_MAX, TICK_WORDS, decode_config, encode_tick};
+use ballplate_control::{ControlLoop, LoopConfig, LoopSettings};
+use ballplate_lqi::{LqiGains, LqiLaw};
+
+/// Most panel samples one `T` message may carry (the control crate averages up to 128).
+const SAMPLES_MAX: usize = ballplate_control::filters::SAMPLES_MAX;
+
+/// Words of the longest message: a configuration, or a period of the most samples.
+pub const WORDS_MAX: usize = if CONFIG_WORDS_MAX > 3 + 2 * SAMPLES_MAX {
+    CONFIG_WORDS_MAX
+} else {
+    3 + 2 * SAMPLES_MAX
+};
+
+/// How a flown law is built from the link's messages.
+pub trait PilLaw: ControlLaw + Sized {
+    /// The configuration message alone builds the law (from its gains): `C` restarts it.
+    const BUILT_BY_CONFIG: bool;
+
+    /// The law of a configuration, when [`PilLaw::BUILT_BY_CONFIG`].
+    fn from_config(_config: &LoopConfig) -> Option<Self> {
+        None
+    }
+
+    /// The law a message of its own builds (`command` and its words), or `None` when this is
+    /// no such message or its words make none.
+    fn from_message(_command: u8, _words: &[u32]) -> Option<Self> {
+        None
+    }
+
+    /// A message that changes the running law's settings; `false` when it is none.
+    fn adjust(&mut self, _command: u8, _words: &[u32]) -> bool {
+        false
+    }
+}
+
+/// The paper's presets: a configuration carries their gains; `M` sets the open loop's angles.
+impl PilLaw for PresetLaw {
+    const BUILT_BY_CONFIG: bool = true;
+
+    fn from_config(config: &LoopConfig) -> Option<Self> {
+        Some(PresetLaw::of(&config.controller))
+    }
+
+    fn adjust(&mut self, command: u8, words: &[u32]) -> bool {
+        match (command, words) {
+            (b'M', &[ux, uy]) => {
+                self.set_manual_input([f32::from_bits(ux), f32::from_bits(uy)]);
+                true
+            }
+            _ => false,
+        }
+    }
+}
+
+/// The LQI: its gains arrive as their f32 bits in `G`, so the image runs the very gains the
+/// host's SIL run runs.
+impl PilLaw for LqiLaw {
+    const BUILT_BY_CONFIG: bool = false;
+
+    fn from_message(command: u8, words: &[u32]) -> Option<Self> {
+        match command {
+            b'G' => LqiGains::from_words(words).map(LqiLaw::new),
+            _ => None,
+        }
+    }
+}
+
+/// Serves the link until `Q` or the end of input. `words` (at least [`WORDS_MAX`]) and
+/// `control` are the image's statics: the loop of a literal MPC law is some 12 kB.
+pub fn serve<L: PilLaw>(words: &mut [u32], control: &mut Option<ControlLoop<L>>) {
+    let mut console = Console::open();
+    let mut out = [0u8; 2 + 9 * TICK_WORDS];
+    let mut samples = [[0.0f32; 2]; SAMPLES_MAX];
+    let mut frame = [0u8; FRAME_MAX];
+    let mut settings: Option<LoopSettings> = None;
+    let mut tick = 0u32;
+    while let Some((command, n)) = console.message(words) {
+        let words = words.get(..n).unwrap_or(&[]);
+        let ok = match (command, control.as_mut()) {
+            (b'C', _) => {
+                let config = decode_config(words);
+                settings = config.as_ref().map(LoopConfig::settings);
+                if L::BUILT_BY_CONFIG {
+                    *control = config
+                        .as_ref()
+                        .and_then(|c| Some(ControlLoop::with_law(c.settings(), L::from_config(c)?)));
+                    tick = 0;
+                }
+                config.is_some()
+            }
+            (b'T', Some(c)) if words.len() >= 3 && words.len() == 3 + 2 * words[2] as usize => {
+                let k = (words[2] as usize).min(SAMPLES_MAX);
+                for (i, s) in samples[..k].iter_mut().enumerate() {
+                    *s = [
+                        f32::from_bits(words[3 + 2 * i]),
+                        f32::from_bits(words[4 + 2 * i]),
+                    ];
+                }
+                let sp = [f32::from_bits(words[0]), f32::from_bits(words[1])];
+                let start = cortex_m::peripheral::DWT::cycle_count();
+                let t = c.tick(&samples[..k], sp);
+                let cycles = cortex_m::peripheral::DWT::cycle_count().wrapping_sub(start);
+                let record = Record {
+                    tick,
+                    ts: c.settings().model.ts,
+                    setpoint: sp,
+                    output: t,
+                    cycles,
+                };
+                let len = encode_frame(&record, &mut frame);
+                Usart1Registers.send(&frame[..len]);
+                tick = tick.wrapping_add(1);
+                let len = hex_line(b'U', &encode_tick(&t), &mut out);
+                console.write(&out[..len]);
+                continue;
+            }
+            (b'Q', _) => break,
+            (_, running) => {
+                if running.is_some_and(|c| c.law_mut().adjust(command, words)) {
+                    true
+                } else if let (Some(s), Some(law)) = (settings, L::from_message(command, words)) {
+                    *control = Some(ControlLoop::with_law(s, law));
+                    tick = 0;
+                    true
+                } else {
+                    false
+                }
+            }
+        };
+        console.write(if ok { b"OK\n" } else { b"ERR\n" });
+    }
+}
