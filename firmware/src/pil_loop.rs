@@ -25,10 +25,11 @@
 
 use crate::pil_link::{Console, hex_line};
 use crate::telemetry_link::Usart1Registers;
+use ballplate_control::controllers::open_loop::OpenLoop;
 use ballplate_control::controllers::preset::PresetLaw;
 use ballplate_control::law::ControlLaw;
 use ballplate_control::telemetry::{FRAME_MAX, Record, encode_frame};
-use ballplate_control::wire::{CONFIG_WORDS_MAX, TICK_WORDS, decode_config, encode_tick};
+use ballplate_control::wire::{CONFIG_WORDS_MAX, TICK_WORDS, decode_config_into, encode_tick};
 use ballplate_control::{ControlLoop, LoopConfig, LoopSettings};
 use ballplate_lqi::{LqiGains, LqiLaw};
 
@@ -47,10 +48,8 @@ pub trait PilLaw: ControlLaw + Sized {
     /// The configuration message alone builds the law (from its gains): `C` restarts it.
     const BUILT_BY_CONFIG: bool;
 
-    /// The law of a configuration, when [`PilLaw::BUILT_BY_CONFIG`].
-    fn from_config(_config: &LoopConfig) -> Option<Self> {
-        None
-    }
+    /// Starts the law of `config` in `control`, when [`PilLaw::BUILT_BY_CONFIG`].
+    fn configure(_config: &LoopConfig, _control: &mut Option<ControlLoop<Self>>) {}
 
     /// The law a message of its own builds (`command` and its words), or `None` when this is
     /// no such message or its words make none.
@@ -68,8 +67,16 @@ pub trait PilLaw: ControlLaw + Sized {
 impl PilLaw for PresetLaw {
     const BUILT_BY_CONFIG: bool = true;
 
-    fn from_config(config: &LoopConfig) -> Option<Self> {
-        Some(PresetLaw::of(&config.controller))
+    fn configure(config: &LoopConfig, control: &mut Option<ControlLoop<Self>>) {
+        // In place, in two steps out of line so their temporaries never share the stack with
+        // each other: a loop around a small law first (unless one runs), then the preset's
+        // gains written into it. Built in one go, the 64 kB of RAM overflowed.
+        if control.is_none() {
+            start_small(config.settings(), control);
+        }
+        if let Some(lp) = control {
+            set_preset(lp, config);
+        }
     }
 
     fn adjust(&mut self, command: u8, words: &[u32]) -> bool {
@@ -81,6 +88,19 @@ impl PilLaw for PresetLaw {
             _ => false,
         }
     }
+}
+
+#[inline(never)]
+fn start_small(settings: LoopSettings, control: &mut Option<ControlLoop<PresetLaw>>) {
+    *control = Some(ControlLoop::with_law(
+        settings,
+        PresetLaw::OpenLoop(OpenLoop::default()),
+    ));
+}
+
+#[inline(never)]
+fn set_preset(lp: &mut ControlLoop<PresetLaw>, config: &LoopConfig) {
+    lp.reconfigure(config.settings(), |law| law.set_gains(&config.controller));
 }
 
 /// The LQI: its gains arrive as their f32 bits in `G`, so the image runs the very gains the
@@ -96,9 +116,37 @@ impl PilLaw for LqiLaw {
     }
 }
 
-/// Serves the link until `Q` or the end of input. `words` (at least [`WORDS_MAX`]) and
-/// `control` are the image's statics: the loop of a literal MPC law is some 12 kB.
-pub fn serve<L: PilLaw>(words: &mut [u32], control: &mut Option<ControlLoop<L>>) {
+/// The configuration message: its settings kept, and a law built by the configuration alone
+/// started in `control`. Out of line, so that the configuration's 12 kB (the literal MPC law's
+/// room) are on the stack only while it is read; the loop is built in place
+/// ([`PilLaw::configure`]).
+#[inline(never)]
+fn configure<L: PilLaw>(
+    words: &[u32],
+    config: &mut LoopConfig,
+    control: &mut Option<ControlLoop<L>>,
+    settings: &mut Option<LoopSettings>,
+) -> bool {
+    let ok = decode_config_into(words, config);
+    *settings = ok.then(|| config.settings());
+    if L::BUILT_BY_CONFIG {
+        if ok {
+            L::configure(config, control);
+        } else {
+            *control = None;
+        }
+    }
+    ok
+}
+
+/// Serves the link until `Q` or the end of input. `words` (at least [`WORDS_MAX`]), `config`
+/// (where a configuration is read) and `control` are the image's statics: a configuration or
+/// a loop with a literal MPC law is some 12 kB, too much for the stack of a 64 kB part.
+pub fn serve<L: PilLaw>(
+    words: &mut [u32],
+    config: &mut LoopConfig,
+    control: &mut Option<ControlLoop<L>>,
+) {
     let mut console = Console::open();
     let mut out = [0u8; 2 + 9 * TICK_WORDS];
     let mut samples = [[0.0f32; 2]; SAMPLES_MAX];
@@ -109,15 +157,8 @@ pub fn serve<L: PilLaw>(words: &mut [u32], control: &mut Option<ControlLoop<L>>)
         let words = words.get(..n).unwrap_or(&[]);
         let ok = match (command, control.as_mut()) {
             (b'C', _) => {
-                let config = decode_config(words);
-                settings = config.as_ref().map(LoopConfig::settings);
-                if L::BUILT_BY_CONFIG {
-                    *control = config
-                        .as_ref()
-                        .and_then(|c| Some(ControlLoop::with_law(c.settings(), L::from_config(c)?)));
-                    tick = 0;
-                }
-                config.is_some()
+                tick = 0;
+                configure(words, config, control, &mut settings)
             }
             (b'T', Some(c)) if words.len() >= 3 && words.len() == 3 + 2 * words[2] as usize => {
                 let k = (words[2] as usize).min(SAMPLES_MAX);

@@ -233,6 +233,42 @@ pub struct LoopSettings {
 }
 
 impl LoopConfig {
+    /// A configuration of zeros and an open loop, to read one into
+    /// ([`crate::wire::decode_config_into`]); it controls nothing.
+    pub const EMPTY: LoopConfig = LoopConfig {
+        model: DiscreteModel {
+            a: [[0.0; 4]; 4],
+            b: [[0.0; 2]; 4],
+            c: [[0.0; 4]; 2],
+            ts: 0.0,
+        },
+        calibration: PanelCalibration {
+            count_at_centre: [0.0; 2],
+            metres_per_count: [0.0; 2],
+            full_scale_counts: 0.0,
+        },
+        filters: FilterConfig {
+            averaging: Averaging::Mean,
+            jump_threshold_m: 0.0,
+            reacquire_after: 0,
+        },
+        kalman: KalmanConfig { l: [[0.0; 2]; 4] },
+        controller: ControllerGains::OpenLoop,
+        constraints: Constraints {
+            u_min: [0.0; 2],
+            u_max: [0.0; 2],
+            du_min: [0.0; 2],
+            du_max: [0.0; 2],
+        },
+        pwm: PwmScaling {
+            ticks_per_degree: 0.0,
+            offset: [0.0; 2],
+            min_ticks: [0; 2],
+            max_ticks: [0; 2],
+        },
+        supervision: Supervision::OFF,
+    };
+
     /// The loop's settings, without the controller's gains.
     pub fn settings(&self) -> LoopSettings {
         LoopSettings {

@@ -47,6 +47,7 @@ pub struct ControlLoop<L = PresetLaw> {
 
 impl ControlLoop<PresetLaw> {
     /// The loop of a preset at power-up: servo-arm angles level, no ball seen yet.
+    #[inline(always)]
     pub fn new(config: LoopConfig) -> Self {
         ControlLoop::with_law(config.settings(), PresetLaw::of(&config.controller))
     }
@@ -59,6 +60,7 @@ impl ControlLoop<PresetLaw> {
 
 impl<L: ControlLaw> ControlLoop<L> {
     /// The loop around `law` at power-up: servo-arm angles level, no ball seen yet.
+    #[inline(always)]
     pub fn with_law(settings: LoopSettings, law: L) -> Self {
         Self {
             filter: PanelFilter::new(settings.filters, settings.calibration),
@@ -70,6 +72,21 @@ impl<L: ControlLaw> ControlLoop<L> {
             settings,
             law,
         }
+    }
+
+    /// The loop restarted as at power-up with new `settings` and its law changed in place by
+    /// `change` (new gains, say). On a microcontroller this builds a loop without a second
+    /// copy of it on the stack (a literal MPC law is some 12 kB).
+    pub fn reconfigure(&mut self, settings: LoopSettings, change: impl FnOnce(&mut L)) {
+        change(&mut self.law);
+        self.law.reset();
+        self.settings = settings;
+        self.filter = PanelFilter::new(settings.filters, settings.calibration);
+        self.kalman = Kalman::new(settings.model, settings.kalman);
+        self.supervisor = Supervisor::default();
+        self.u_prev = [0.0; 2];
+        self.decoupled =
+            Kalman::is_decoupled(&settings.model, &settings.kalman) && self.law.is_decoupled();
     }
 
     /// The loop's settings (everything but the law).

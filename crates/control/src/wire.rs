@@ -128,6 +128,18 @@ pub fn encode_config(cfg: &LoopConfig, out: &mut [u32]) -> Option<usize> {
 
 /// Reads a configuration written by [`encode_config`]; `None` for a malformed list.
 pub fn decode_config(words: &[u32]) -> Option<LoopConfig> {
+    let mut config = LoopConfig::EMPTY;
+    decode_config_into(words, &mut config).then_some(config)
+}
+
+/// [`decode_config`] into `out`, in place: a microcontroller reads the literal MPC law's
+/// 12 kB without a second copy on its stack. `false` for a malformed list (`out` is then
+/// partly written).
+pub fn decode_config_into(words: &[u32], out: &mut LoopConfig) -> bool {
+    decode_into(words, out).is_some()
+}
+
+fn decode_into(words: &[u32], out: &mut LoopConfig) -> Option<()> {
     let mut r = Reader { words, at: 0 };
     let a = [r.fs()?, r.fs()?, r.fs()?, r.fs()?];
     let b = [r.fs()?, r.fs()?, r.fs()?, r.fs()?];
@@ -172,8 +184,19 @@ pub fn decode_config(words: &[u32]) -> Option<LoopConfig> {
         level_after_unseen_periods: r.u16()?,
         dead_axis_after_periods: r.u16()?,
     };
-    let controller = match r.word()? {
-        0 => ControllerGains::OpenLoop,
+    // The literal MPC law's rows are read into place: built apart and moved in, its 12 kB
+    // would be on a microcontroller's stack two or three times.
+    let config = out;
+    config.model = model;
+    config.calibration = calibration;
+    config.filters = filters;
+    config.kalman = kalman;
+    config.constraints = constraints;
+    config.pwm = pwm;
+    config.supervision = supervision;
+    config.controller = ControllerGains::OpenLoop;
+    match r.word()? {
+        0 => {}
         1 => {
             let mut axes = [PidAxis {
                 k: 0.0,
@@ -184,26 +207,33 @@ pub fn decode_config(words: &[u32]) -> Option<LoopConfig> {
                 let [k, ti, td] = r.fs()?;
                 *a = PidAxis { k, ti, td };
             }
-            ControllerGains::Pid(PidGains { axes })
+            config.controller = ControllerGains::Pid(PidGains { axes });
         }
-        2 => ControllerGains::StateFeedback(StateFeedbackGains {
-            k: [r.fs()?, r.fs()?],
-        }),
-        3 => ControllerGains::Mpc(MpcLaw::Reduced(MpcReduced {
-            k_sp: [r.fs()?, r.fs()?],
-            k_x: [r.fs()?, r.fs()?],
-            k_v: [r.fs()?, r.fs()?],
-        })),
+        2 => {
+            config.controller = ControllerGains::StateFeedback(StateFeedbackGains {
+                k: [r.fs()?, r.fs()?],
+            });
+        }
+        3 => {
+            config.controller = ControllerGains::Mpc(MpcLaw::Reduced(MpcReduced {
+                k_sp: [r.fs()?, r.fs()?],
+                k_x: [r.fs()?, r.fs()?],
+                k_v: [r.fs()?, r.fs()?],
+            }));
+        }
         4 => {
             let n = r.word()? as usize;
             if n > N_MAX {
                 return None;
             }
-            let mut l = MpcLiteral {
+            config.controller = ControllerGains::Mpc(MpcLaw::Literal(MpcLiteral {
                 n,
                 a_tilde: [[0.0; 4]; STATE_ROWS_MAX],
                 v: [[0.0; 4]; STATE_ROWS_MAX],
                 k_nu: [[0.0; OUTPUT_ROWS_MAX]; 2],
+            }));
+            let ControllerGains::Mpc(MpcLaw::Literal(l)) = &mut config.controller else {
+                return None;
             };
             for row in l.a_tilde[..4 * n].iter_mut() {
                 *row = r.fs()?;
@@ -216,21 +246,11 @@ pub fn decode_config(words: &[u32]) -> Option<LoopConfig> {
                     *v = r.f()?;
                 }
             }
-            ControllerGains::Mpc(MpcLaw::Literal(l))
         }
         _ => return None,
-    };
+    }
     // Trailing words mean the two ends disagree on the layout.
-    (r.at == words.len()).then_some(LoopConfig {
-        model,
-        calibration,
-        filters,
-        kalman,
-        controller,
-        constraints,
-        pwm,
-        supervision,
-    })
+    (r.at == words.len()).then_some(())
 }
 
 /// The words of a tick's output: compare values, u, filtered position (NaN = none),

@@ -98,11 +98,17 @@ fn the_law_acts_only_with_an_estimate_and_sees_the_period() {
     // Seen: asked with the estimate, the set-point and u(k−1), and its target goes out.
     let out = lp.tick(&seen([0.03, -0.02]), [0.01, f32::NAN]);
     let (x, sp, u_prev) = lp.law().last_inputs.unwrap();
-    assert!((x[0] - 0.03).abs() < 1e-3 && (x[2] + 0.02).abs() < 1e-3, "{x:?}");
+    assert!(
+        (x[0] - 0.03).abs() < 1e-3 && (x[2] + 0.02).abs() < 1e-3,
+        "{x:?}"
+    );
     assert_eq!(sp, [0.01, 0.0], "a non-finite set-point arrives as 0");
     assert_eq!(u_prev, [0.0, 0.0]);
     assert_eq!(out.u, [0.05, -0.05]);
-    assert_eq!(out.compare, pwm::compare_values([0.05, -0.05], &PwmScaling::PAPER));
+    assert_eq!(
+        out.compare,
+        pwm::compare_values([0.05, -0.05], &PwmScaling::PAPER)
+    );
     let a = lp.law().applied.unwrap();
     assert_eq!((a.u, a.compare), (out.u, out.compare));
     assert!(!a.limited(0) && !a.limited(1));
@@ -129,7 +135,10 @@ fn the_loop_tells_the_law_where_it_clipped() {
     lp.tick(&seen([0.0, 0.0]), [0.0, 0.0]);
     let a = lp.law().applied.unwrap();
     assert_eq!(a.u[0], 20f32.to_radians());
-    assert!(a.limited(0) && a.timer_saturated[0] && !a.limited(1), "{a:?}");
+    assert!(
+        a.limited(0) && a.timer_saturated[0] && !a.limited(1),
+        "{a:?}"
+    );
 }
 
 #[test]
@@ -160,7 +169,11 @@ fn a_lost_ball_resets_the_law_and_a_dead_axis_resets_its_axis() {
         out = lp.tick(&dead_x, [0.0, 0.0]);
     }
     assert!(out.flags.dead_axis[0]);
-    assert_eq!(out.u, [0.0, 0.02], "the dead axis is levelled, the other kept");
+    assert_eq!(
+        out.u,
+        [0.0, 0.02],
+        "the dead axis is levelled, the other kept"
+    );
     assert!(lp.law().axis_resets[0] >= 1 && lp.law().axis_resets[1] == 0);
     assert!(lp.law().applied.unwrap().levelled[0]);
     assert!(lp.law().applied.unwrap().limited(0));
@@ -200,7 +213,10 @@ fn the_presets_are_laws_of_the_same_loop() {
     );
     for k in 0..40 {
         let pos = [0.03 - 0.001 * k as f32, -0.02 + 0.0005 * k as f32];
-        let (a, b) = (preset.tick(&seen(pos), [0.01, 0.0]), own.tick(&seen(pos), [0.01, 0.0]));
+        let (a, b) = (
+            preset.tick(&seen(pos), [0.01, 0.0]),
+            own.tick(&seen(pos), [0.01, 0.0]),
+        );
         assert_eq!(a, b, "period {k}");
     }
 }

@@ -20,7 +20,13 @@ fn main() -> ! {
     let per_insn = measure::start();
     if let ControllerGains::Mpc(law) = gains::LOOP_CONFIG.controller {
         let flown = ControlLoop::with_law(gains::LOOP_CONFIG.settings(), ExplicitMpc::new(law));
-        measure::bench_loop(gains::PRESET, "no-enum", &gains::LOOP_CONFIG, flown, per_insn);
+        measure::bench_loop(
+            gains::PRESET,
+            "no-enum",
+            &gains::LOOP_CONFIG,
+            flown,
+            per_insn,
+        );
     }
     debug::exit(debug::EXIT_SUCCESS);
     loop {

@@ -114,6 +114,7 @@ pub struct ExplicitMpc {
 
 impl ExplicitMpc {
     /// The law of gains `law`, no disturbance seen yet.
+    #[inline(always)]
     pub fn new(law: MpcLaw) -> ExplicitMpc {
         ExplicitMpc {
             law,

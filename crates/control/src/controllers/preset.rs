@@ -28,6 +28,7 @@ pub enum PresetLaw {
 
 impl PresetLaw {
     /// The law of `gains`, at power-up.
+    #[inline(always)]
     pub fn of(gains: &ControllerGains) -> PresetLaw {
         match gains {
             ControllerGains::Pid(g) => PresetLaw::Pid(Pid::new(*g)),
@@ -35,6 +36,12 @@ impl PresetLaw {
             ControllerGains::Mpc(law) => PresetLaw::Mpc(ExplicitMpc::new(*law)),
             ControllerGains::OpenLoop => PresetLaw::OpenLoop(OpenLoop::default()),
         }
+    }
+
+    /// Becomes the law of `gains`, at power-up, in place.
+    #[inline(always)]
+    pub fn set_gains(&mut self, gains: &ControllerGains) {
+        *self = PresetLaw::of(gains);
     }
 
     /// Sets the angles of an open-loop law; the other laws ignore them.
