@@ -12,6 +12,7 @@
 //! set-point of the period just run (m), Δu the change of action (rad).
 
 use crate::args::SceneSource;
+use crate::lockstep::Lockstep;
 use crate::run::Run;
 use crate::twin::{raw_array, truth_dict};
 use ballplate_lab::overrides::Override;
@@ -22,7 +23,6 @@ use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArr
 use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use rayon::prelude::*;
 use std::path::PathBuf;
 
 /// Length of the base observation: filtered position, set-point, last action.
@@ -63,7 +63,12 @@ struct Core {
     pos_low: [f32; 2],
     pos_high: [f32; 2],
     last_u: [f64; 2],
+    /// A reset has started an episode: `step` before the first reset is refused.
+    started: bool,
 }
+
+/// What `step` before any `reset` says (a `RuntimeError`, as Gymnasium's order checks raise).
+const NOT_STARTED: &str = "call reset() before step()";
 
 impl Core {
     fn new(src: SceneSource, penalty: f64, clip: bool, observe: Observe) -> Result<Core, String> {
@@ -101,6 +106,7 @@ impl Core {
             pos_low: [x.0, y.0],
             pos_high: [x.1, y.1],
             last_u: [0.0; 2],
+            started: false,
         })
     }
 
@@ -192,6 +198,7 @@ impl Core {
             self.varied = !extra.is_empty();
         }
         self.last_u = [0.0; 2];
+        self.started = true;
         Ok(self.observation())
     }
 
@@ -217,6 +224,9 @@ impl Core {
 
     fn step(&mut self, action: [f64; 2]) -> Result<StepOut, String> {
         let u = self.check_action(action)?;
+        if !self.started {
+            return Err(NOT_STARTED.into());
+        }
         if self.twin.is_done() {
             return Err("the episode is over: call reset() first".into());
         }
@@ -417,7 +427,7 @@ impl EnvCore {
         Bound<'py, PyDict>,
     )> {
         let s = py.detach(|| self.core.step(action)).map_err(|e| {
-            if e.starts_with("the episode is over") {
+            if e.starts_with("the episode is over") || e == NOT_STARTED {
                 PyRuntimeError::new_err(e)
             } else {
                 PyValueError::new_err(e)
@@ -467,19 +477,30 @@ impl EnvCore {
     }
 }
 
-/// N environments stepped together on a rayon pool with the GIL released
-/// (`ballplate.envs.BallPlateVectorEnv` wraps it).
+/// What one sub-environment's step takes: its action, and whether it steps at all.
+type VecInput = ([f64; 2], bool);
+
+/// N environments stepped together with the GIL released, each thread owning a fixed share
+/// of them (`lockstep`; `ballplate.vector.BallPlateVectorEnv` wraps it).
 #[pyclass(module = "ballplate._ballplate", unsendable)]
 pub struct VecCore {
-    cores: Vec<Core>,
-    pool: Option<rayon::ThreadPool>,
+    cores: Lockstep<Core, VecInput, Result<StepOut, String>>,
+    /// Length of one observation.
+    obs_len: usize,
+}
+
+/// One sub-environment's part of a batch step (a row the batch skips only reads its
+/// observation).
+fn vec_step(c: &mut Core, input: &VecInput) -> Result<StepOut, String> {
+    step_or_observe(c, input.0, input.1)
 }
 
 #[pymethods]
 impl VecCore {
     /// `VecCore(num_envs, scene, *, set=None, plant=None, action_penalty=0.1, clip=True,
-    /// observe_raw=False, observe_truth=False, num_threads=None)`: `num_threads` sizes a pool
-    /// of its own (default: rayon's global pool, one thread per core).
+    /// observe_raw=False, observe_truth=False, num_threads=None)`: `num_threads` threads step
+    /// the environments, the caller's among them (default: one per core, at most one per
+    /// environment).
     #[new]
     #[pyo3(signature = (num_envs, scene, *, set=None, plant=None, action_penalty=0.1, clip=true, observe_raw=false, observe_truth=false, num_threads=None))]
     #[allow(clippy::too_many_arguments)]
@@ -498,6 +519,9 @@ impl VecCore {
         if num_envs == 0 {
             return Err(value_error("num_envs must be at least 1".into()));
         }
+        if num_threads == Some(0) {
+            return Err(value_error("num_threads must be at least 1".into()));
+        }
         let src = source_of(scene, set, plant)?;
         let observe = Observe {
             raw: observe_raw,
@@ -510,16 +534,13 @@ impl VecCore {
                     .collect::<Result<Vec<_>, _>>()
             })
             .map_err(value_error)?;
-        let pool = match num_threads {
-            Some(n) => Some(
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(n.max(1))
-                    .build()
-                    .map_err(|e| PyRuntimeError::new_err(e.to_string()))?,
-            ),
-            None => None,
-        };
-        Ok(VecCore { cores, pool })
+        let obs_len = cores[0].obs_len();
+        let threads = num_threads.unwrap_or_else(|| {
+            std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
+        });
+        let cores = Lockstep::new(cores, threads, vec_step)
+            .map_err(|e| PyRuntimeError::new_err(format!("cannot start the env threads: {e}")))?;
+        Ok(VecCore { cores, obs_len })
     }
 
     /// Number of environments.
@@ -537,11 +558,12 @@ impl VecCore {
         set: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray1<f32>>> {
         let n = self.cores.len();
-        let core = self
-            .cores
-            .get_mut(i)
-            .ok_or_else(|| value_error(format!("environment {i} of {n}")))?;
-        reset_core(py, core, seed, set)
+        let extra = overrides_from(set)?;
+        let obs = py
+            .detach(|| self.cores.with(i, |core| core.reset(seed, &extra)))
+            .ok_or_else(|| value_error(format!("environment {i} of {n}")))?
+            .map_err(value_error)?;
+        Ok(PyArray1::from_vec(py, obs))
     }
 
     /// Steps every environment whose `mask` entry is true with its row of `actions`
@@ -573,46 +595,35 @@ impl VecCore {
             )));
         }
         let a = actions.as_array();
-        let acts: Vec<[f64; 2]> = a.rows().into_iter().map(|r| [r[0], r[1]]).collect();
-        let mask: Vec<bool> = mask.as_array().iter().copied().collect();
+        let mask = mask.as_array();
+        let inputs: Vec<VecInput> = a
+            .rows()
+            .into_iter()
+            .zip(mask.iter())
+            .map(|(r, &m)| ([r[0], r[1]], m))
+            .collect();
         // Every action is checked before any twin moves: an error leaves all as they were.
-        for (i, (c, a)) in self.cores.iter().zip(&acts).enumerate() {
-            if mask[i] {
-                c.check_action(*a)
-                    .map_err(|e| value_error(format!("env {i}: {e}")))?;
-                if c.twin.is_done() {
+        for (i, (a, m)) in inputs.iter().enumerate() {
+            if !*m {
+                continue;
+            }
+            let checked = self
+                .cores
+                .with(i, |c| c.check_action(*a).map(|_| c.twin.is_done()));
+            match checked {
+                Some(Ok(false)) => {}
+                Some(Ok(true)) => {
                     return Err(PyRuntimeError::new_err(format!(
                         "env {i}: the episode is over: reset it first"
                     )));
                 }
+                Some(Err(e)) => return Err(value_error(format!("env {i}: {e}"))),
+                None => return Err(value_error(format!("env {i} of {n}"))),
             }
         }
-        let cores = &mut self.cores;
-        let pool = self.pool.as_ref();
-        let outs: Vec<Result<StepOut, String>> = py.detach(|| {
-            let mut work = || {
-                cores
-                    .par_iter_mut()
-                    .zip(acts.par_iter())
-                    .zip(mask.par_iter())
-                    .map(|((c, a), &m)| step_or_observe(c, *a, m))
-                    .collect()
-            };
-            // One twin to step gains nothing from the pool and would pay its wake-up.
-            if mask.iter().filter(|&&m| m).count() <= 1 {
-                return cores
-                    .iter_mut()
-                    .zip(&acts)
-                    .zip(&mask)
-                    .map(|((c, a), &m)| step_or_observe(c, *a, m))
-                    .collect();
-            }
-            match pool {
-                Some(p) => p.install(work),
-                None => work(),
-            }
-        });
-        let d = self.cores[0].obs_len();
+        let cores = &self.cores;
+        let outs = py.detach(|| cores.step(inputs));
+        let d = self.obs_len;
         let mut obs = Vec::with_capacity(n * d);
         let mut reward = Vec::with_capacity(n);
         let mut term = Vec::with_capacity(n);
@@ -647,7 +658,7 @@ impl VecCore {
 
     /// The twin seed of environment `i` this episode.
     fn seed(&self, i: usize) -> Option<u64> {
-        self.cores.get(i).map(|c| c.twin.seed())
+        self.cores.with(i, |c| c.twin.seed())
     }
 }
 

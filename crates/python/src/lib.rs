@@ -9,6 +9,8 @@
 
 mod args;
 mod env;
+mod law;
+mod lockstep;
 mod run;
 mod studies;
 mod table;

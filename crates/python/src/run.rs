@@ -1,10 +1,11 @@
 //! `ballplate.run`: one scene run as `ballplate run` runs it, and its result.
 
 use crate::args::{SceneSource, source};
+use crate::law::PythonLawLoop;
 use crate::table;
-use ballplate_lab::controller::PresetController;
+use ballplate_lab::controller::{PresetController, loop_settings};
 use ballplate_lab::{Backend, End, RunResult, Scene, Twin as LabTwin};
-use pyo3::exceptions::{PyKeyboardInterrupt, PyOSError, PyValueError};
+use pyo3::exceptions::{PyKeyboardInterrupt, PyOSError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::PathBuf;
@@ -201,16 +202,60 @@ pub fn run_source(py: Python<'_>, src: &SceneSource, seed: Option<u64>) -> PyRes
     Ok(Run { scene, result })
 }
 
-/// `ballplate.run(scene, *, seed=None, set=None, plant=None)`: see the Python package.
+/// Runs a scene with a Python callable as the law inside the paper's loop (see `law.rs`). An
+/// exception in the law ends the run and is raised; a signal stops it as any run.
+pub fn run_law(
+    py: Python<'_>,
+    src: &SceneSource,
+    seed: Option<u64>,
+    law: &Bound<'_, PyAny>,
+) -> PyResult<Run> {
+    if !law.is_callable() {
+        return Err(PyTypeError::new_err(
+            "law must be a callable law(x, setpoint, u_prev) -> [phi, theta]",
+        ));
+    }
+    let name = law
+        .getattr("__name__")
+        .and_then(|n| n.extract::<String>())
+        .unwrap_or_else(|_| "law".to_string());
+    let scene = src.scene(&[]).map_err(PyValueError::new_err)?;
+    let law = law.clone().unbind();
+    // On this thread, the GIL released around the physics and taken again for each call of
+    // the law: Python code (and its garbage collector) then runs where it was called from, and
+    // Ctrl-C reaches the law as KeyboardInterrupt, which ends the run like any exception.
+    let outcome = py.detach(|| -> Result<Result<RunResult, PyErr>, String> {
+        let mut twin = LabTwin::new(&scene, seed).map_err(|e| src.context(e))?;
+        twin.set_controller_name(&name);
+        let settings = loop_settings(&scene).map_err(|e| src.context(e))?;
+        let mut controller = PythonLawLoop::new(settings, law);
+        let result = ballplate_lab::drive(&mut twin, &mut controller, None);
+        Ok(match (controller.take_raised(), result) {
+            (Some(raised), _) => Err(raised),
+            (None, Ok(r)) => Ok(r),
+            (None, Err(e)) => return Err(src.context(e)),
+        })
+    })
+    .map_err(PyValueError::new_err)?;
+    let result = outcome?;
+    Ok(Run { scene, result })
+}
+
+/// `ballplate.run(scene, *, seed=None, set=None, plant=None, law=None)`: see the Python
+/// package.
 #[pyfunction]
-#[pyo3(signature = (scene, *, seed=None, set=None, plant=None))]
+#[pyo3(signature = (scene, *, seed=None, set=None, plant=None, law=None))]
 pub fn run(
     py: Python<'_>,
     scene: &Bound<'_, PyAny>,
     seed: Option<u64>,
     set: Option<&Bound<'_, PyAny>>,
     plant: Option<PathBuf>,
+    law: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Run> {
     let src = source(scene, set, plant)?;
-    run_source(py, &src, seed)
+    match law {
+        Some(law) => run_law(py, &src, seed, law),
+        None => run_source(py, &src, seed),
+    }
 }

@@ -1,8 +1,11 @@
 """``gymnasium.make_vec("ballplate/BallPlate-v0", num_envs=N,
 vectorization_mode="vector_entry_point")``: N twins stepped in Rust in one call.
 
-Each ``step`` hands the (N, 2) actions to the native core, which steps every twin on a
-rayon pool with the GIL released and returns the batch of observations, rewards and flags.
+Each ``step`` hands the (N, 2) actions to the native core, which steps every twin with the
+GIL released and returns the batch of observations, rewards and flags. The twins are split
+once over ``num_threads`` threads (default: one per core), the calling thread stepping the
+first share and each worker its own, spinning briefly between steps instead of sleeping, so
+N = 2 on two cores runs about as fast as two separate processes.
 Observation, action, reward and randomisation are those of :class:`ballplate.env.BallPlateEnv`
 (the same Rust code computes them). Autoreset is Gymnasium 1.x's default, next-step: the step
 after a sub-environment ends resets it (its action is ignored) and returns the first
