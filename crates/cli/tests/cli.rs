@@ -468,7 +468,11 @@ fn replay_says_a_ranking_of_ties_is_undefined() {
         "duration_s=3",
     ];
     let out = ballplate(&args);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(
         text.contains("Spearman ρ of Table 3's ISE sums undefined (all values tie)"),

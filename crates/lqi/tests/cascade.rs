@@ -13,7 +13,9 @@ use std::path::PathBuf;
 const CASCADE: Cascade = Cascade { k_p: 2.0, k_v: 2.5 };
 
 fn scene(path: &str) -> Scene {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..").join(path);
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(path);
     load_scene(&p, &[]).unwrap()
 }
 
@@ -40,7 +42,10 @@ fn the_cascade_tracks_figure_5_with_a_lower_ise_than_mpc3() {
     let cascade = cascade_on(&fig5);
     let mpc3 = run(&fig5, None).unwrap();
     let (c, m) = (&cascade.metrics.ise, &mpc3.metrics.ise);
-    println!("ISE cascade {:.1} / {:.1}, MPC3 {:.1} / {:.1}", c.x, c.y, m.x, m.y);
+    println!(
+        "ISE cascade {:.1} / {:.1}, MPC3 {:.1} / {:.1}",
+        c.x, c.y, m.x, m.y
+    );
     assert!(cascade.metrics.completed);
     assert_eq!(cascade.controller, "cascade");
     assert!(c.x + c.y < m.x + m.y, "cascade {c:?} vs MPC3 {m:?}");
@@ -51,13 +56,21 @@ fn a_dead_axis_is_levelled_and_the_other_axis_held() {
     // At 8 s the panel's x axis reads 0 for 3 s.
     let r = cascade_on(&scene("scenes/faults/mpc3_panel_dead_axis.toml"));
     assert!(r.metrics.completed, "{:?}", r.end);
-    let dead: Vec<_> = r.trace.iter().filter(|row| row.flags.dead_axis[0]).collect();
+    let dead: Vec<_> = r
+        .trace
+        .iter()
+        .filter(|row| row.flags.dead_axis[0])
+        .collect();
     assert!(!dead.is_empty(), "the loop never flagged the dead axis");
     assert!(r.trace.iter().all(|row| !row.flags.dead_axis[1]));
     // While x is dead its servo goes level (within the Δu limits, so from the period after the
     // flag on) and y keeps control.
     let last = dead.last().unwrap();
-    assert!(last.u_cmd[0].abs() < 1e-6, "x servo not level: {}", last.u_cmd[0]);
+    assert!(
+        last.u_cmd[0].abs() < 1e-6,
+        "x servo not level: {}",
+        last.u_cmd[0]
+    );
     assert!(dead.iter().all(|row| row.kalman[2].is_finite()));
     // After the axis reads again the ball goes back to the set-point on both axes.
     for axis in 0..2 {
@@ -76,9 +89,17 @@ fn a_ball_lost_and_found_levels_the_plate_and_is_tracked_again() {
     // While lost: no estimate, the plate levelled.
     let last = lost.last().unwrap();
     assert!(last.kalman.iter().all(|v| v.is_nan()), "{:?}", last.kalman);
-    assert!(last.u_cmd.iter().all(|u| u.abs() < 1e-6), "{:?}", last.u_cmd);
+    assert!(
+        last.u_cmd.iter().all(|u| u.abs() < 1e-6),
+        "{:?}",
+        last.u_cmd
+    );
     // Found again: an estimate, and the ball back at the set-point.
-    let after = r.trace.iter().filter(|row| row.t > last.t).find(|row| !row.kalman[0].is_nan());
+    let after = r
+        .trace
+        .iter()
+        .filter(|row| row.t > last.t)
+        .find(|row| !row.kalman[0].is_nan());
     assert!(after.is_some(), "the ball was never re-acquired");
     for axis in 0..2 {
         let e = final_error_mm(&r, axis, 2.0);

@@ -234,14 +234,13 @@ impl Stream {
                     ..Default::default()
                 };
                 let bind_ip = bind.to_string();
-                let server =
-                    rerun::grpc_server::GrpcServerSink::new(&bind_ip, *grpc_port, options)
-                        .map_err(|e| {
-                            input(format!(
-                                "--serve: {}: {e}",
-                                SocketAddr::new(*bind, *grpc_port)
-                            ))
-                        })?;
+                let server = rerun::grpc_server::GrpcServerSink::new(&bind_ip, *grpc_port, options)
+                    .map_err(|e| {
+                        input(format!(
+                            "--serve: {}: {e}",
+                            SocketAddr::new(*bind, *grpc_port)
+                        ))
+                    })?;
                 // The URLs name the address served on, so a browser elsewhere connects to
                 // this machine and not to its own.
                 let host = url_host(*bind);
