@@ -175,7 +175,7 @@ fn worker<T, I, O>(s: &Shared<T, I, O>, c: usize) {
                 break;
             }
             spins = spins.wrapping_add(1);
-            if spins % 64 != 0 || started.elapsed() < SPIN {
+            if !spins.is_multiple_of(64) || started.elapsed() < SPIN {
                 std::hint::spin_loop();
             } else {
                 // The caller unparks after bumping the epoch, so a step posted between the
