@@ -224,19 +224,20 @@ pub fn run_law(
     // On this thread, the GIL released around the physics and taken again for each call of
     // the law: Python code (and its garbage collector) then runs where it was called from, and
     // Ctrl-C reaches the law as KeyboardInterrupt, which ends the run like any exception.
-    let outcome = py.detach(|| -> Result<Result<RunResult, PyErr>, String> {
-        let mut twin = LabTwin::new(&scene, seed).map_err(|e| src.context(e))?;
-        twin.set_controller_name(&name);
-        let settings = loop_settings(&scene).map_err(|e| src.context(e))?;
-        let mut controller = PythonLawLoop::new(settings, law);
-        let result = ballplate_lab::drive(&mut twin, &mut controller, None);
-        Ok(match (controller.take_raised(), result) {
-            (Some(raised), _) => Err(raised),
-            (None, Ok(r)) => Ok(r),
-            (None, Err(e)) => return Err(src.context(e)),
+    let outcome = py
+        .detach(|| -> Result<Result<RunResult, PyErr>, String> {
+            let mut twin = LabTwin::new(&scene, seed).map_err(|e| src.context(e))?;
+            twin.set_controller_name(&name);
+            let settings = loop_settings(&scene).map_err(|e| src.context(e))?;
+            let mut controller = PythonLawLoop::new(settings, law);
+            let result = ballplate_lab::drive(&mut twin, &mut controller, None);
+            Ok(match (controller.take_raised(), result) {
+                (Some(raised), _) => Err(raised),
+                (None, Ok(r)) => Ok(r),
+                (None, Err(e)) => return Err(src.context(e)),
+            })
         })
-    })
-    .map_err(PyValueError::new_err)?;
+        .map_err(PyValueError::new_err)?;
     let result = outcome?;
     Ok(Run { scene, result })
 }
