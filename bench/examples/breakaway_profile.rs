@@ -13,7 +13,7 @@
 //! Prints one Markdown row per ratio: J per seed, the mean, and the mean paired difference to
 //! ratio 1 with its standard error (list ratio 1 first to get them).
 
-use ballplate_lab::calibrate::{self, Calibration};
+use ballplate_calibrate::{self as calibrate, Calibration};
 use ballplate_lab::overrides::{self, Override};
 use std::time::Instant;
 

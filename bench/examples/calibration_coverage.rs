@@ -13,7 +13,7 @@
 //!
 //! Prints one Markdown row per (rig, parameter) and the summary (`bench/README.md`).
 
-use ballplate_lab::calibrate::{self, Calibration};
+use ballplate_calibrate::{self as calibrate, Calibration};
 use ballplate_lab::overrides::{self, Override};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use rand_xoshiro::rand_core::{RngCore, SeedableRng};

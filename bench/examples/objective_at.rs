@@ -9,7 +9,7 @@
 //! cargo run --release --example objective_at -- FILE SEEDS PLANT.toml [PLANT.toml ...]
 //! ```
 
-use ballplate_lab::calibrate::{self, Calibration};
+use ballplate_calibrate::{self as calibrate, Calibration};
 use ballplate_lab::overrides;
 use rayon::prelude::*;
 use std::path::Path;

@@ -10,7 +10,7 @@
 //!     CMAES_POPULATION CMAES_GENERATIONS SEED STEP]
 //! ```
 
-use ballplate_lab::calibrate::{self, Calibration, Method, Progress};
+use ballplate_calibrate::{self as calibrate, Calibration, Method, Progress};
 use std::sync::Mutex;
 use std::time::Instant;
 

@@ -5,7 +5,7 @@
 //! plant, gives the report's value, and so do its claims. A change of physics that moves a
 //! calibrated rig fails here until the calibration is run again.
 
-use ballplate_lab::calibrate::metric::{Measured, Metric};
+use ballplate_calibrate::metric::{Measured, Metric};
 use ballplate_lab::overrides::{load_plant_file, load_scene};
 use ballplate_lab::verdict::verdicts;
 use std::collections::HashMap;

@@ -5,7 +5,7 @@
 //! interval (at least 20 % of the range) and not call it pinned — and every interval must hold
 //! the truth.
 
-use ballplate_lab::calibrate::{self, Calibration};
+use ballplate_calibrate::{self as calibrate, Calibration};
 use ballplate_lab::overrides::{self, Override};
 use ballplate_tests::repo_path;
 

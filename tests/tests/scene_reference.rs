@@ -3,10 +3,9 @@
 //! committed copies in step with it, hold the schemas' ranges against the validation, and
 //! check every committed file against its schema.
 
+use ballplate_calibrate::schema::{FileKind, reference_page, schema, schema_text};
 use ballplate_lab::overrides::{Override, load_plant_file, parse, parse_scene};
-use ballplate_lab::schema::{
-    FileKind, KeyDoc, annotated_scene, keys, reference_page, schema, schema_text,
-};
+use ballplate_lab::schema::{KeyDoc, annotated_scene, keys};
 use ballplate_tests::repo_path;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -213,7 +212,7 @@ fn loads(kind: FileKind, path: &Path) -> Result<(), String> {
     match kind {
         FileKind::Scene => ballplate_lab::Scene::load(path).map(|_| ()),
         FileKind::Sweep => ballplate_lab::sweep::load(path, (0, 1), &[]).map(|_| ()),
-        FileKind::Calibration => ballplate_lab::calibrate::Calibration::load(path, &[]).map(|_| ()),
+        FileKind::Calibration => ballplate_calibrate::Calibration::load(path, &[]).map(|_| ()),
         FileKind::Plant => load_plant_file(path).map(|_| ()),
     }
     .map_err(|e| e.0)

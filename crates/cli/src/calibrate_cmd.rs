@@ -5,7 +5,7 @@
 
 use crate::output::ready_dir;
 use crate::{Failure, interrupt};
-use ballplate_lab::calibrate::{self, Calibration, Progress, report::Report};
+use ballplate_calibrate::{self as calibrate, Calibration, Progress, report::Report};
 use ballplate_lab::overrides::Override;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;

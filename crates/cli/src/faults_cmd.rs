@@ -1,12 +1,12 @@
 //! `ballplate faults [DIR] [--out DIR] [--jobs N]`: runs every scene of a folder of fault
-//! scenes (default `scenes/faults`) and prints the fault table (`ballplate_lab::faults::table`).
+//! scenes (default `scenes/faults`) and prints the fault table (`ballplate_lab::fault_table`).
 //! With `--out`, each run's recording and CSV and the table (`faults.md`) go there.
 
 use crate::Failure;
 use crate::output::{ready_dir, write_atomically};
 use crate::parallel::Progress;
 use crate::run_cmd::write_outputs;
-use ballplate_lab::faults::table::{fault_rows, markdown};
+use ballplate_lab::fault_table::{fault_rows, markdown};
 use ballplate_lab::overrides::Override;
 use std::path::Path;
 

@@ -2,8 +2,9 @@
 //! the reference page of every file key, and the files' JSON Schemas.
 
 use crate::Failure;
+use ballplate_calibrate::schema::{FileKind, reference_page, schema_text};
 use ballplate_lab::overrides::{Override, load_scene, parse_scene};
-use ballplate_lab::schema::{FileKind, annotated_scene, reference_page, schema_text};
+use ballplate_lab::schema::annotated_scene;
 use std::path::Path;
 
 /// The scene `--defaults` shows: the one required key set to the paper's best controller.

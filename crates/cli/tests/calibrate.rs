@@ -47,7 +47,7 @@ fn calibrate_json(cal: &str, out: &Path, seed: &str) -> serde_json::Value {
 /// The intervals' profile of one parameter: its coarse grid (every other value) and its whole
 /// grid.
 fn interval_grid() -> (u64, u64) {
-    let grid = ballplate_lab::calibrate::interval::GRID as u64;
+    let grid = ballplate_calibrate::interval::GRID as u64;
     (grid.div_ceil(2), grid)
 }
 

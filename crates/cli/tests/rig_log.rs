@@ -95,7 +95,7 @@ fn pil_telemetry_through_rig_log_equals_the_sil_csv() {
     assert_eq!(sil.lines().count(), rows + 1);
 
     // calibrate's [[trajectory]] reads it as a recording.
-    let rec = ballplate_lab::calibrate::trajectory::read_csv(&rig_csv).unwrap();
+    let rec = ballplate_calibrate::trajectory::read_csv(&rig_csv).unwrap();
     assert_eq!(rec.t.len(), rows);
     let _ = std::fs::remove_dir_all(&dir);
 }

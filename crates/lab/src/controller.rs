@@ -3,8 +3,8 @@
 //! model is built from the scene's own linkage geometry, so a scene that changes the arms
 //! changes the gains as it would in the lab.
 
+use crate::backend::Backend;
 use crate::pil::PilLoop;
-use crate::runner::Backend;
 use crate::scene::{OpenLoopStep, Scene};
 use ballplate_control::{
     Averaging, Constraints, ControlLoop, Controller, ControllerGains, FilterConfig, LoopConfig,

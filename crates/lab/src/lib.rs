@@ -1,13 +1,17 @@
 //! Closed-loop experiments: scenes, set-point schedules, the software-in-the-loop runner,
-//! the metrics that compare with the paper's Tables 3 and 4, sweeps and calibration.
+//! the metrics that compare with the paper's Tables 3 and 4, fault tables and sweeps. Calibration,
+//! which runs scenes here for every candidate plant, is its own crate (`ballplate-calibrate`).
 
 // Every public item says what it is (CI's clippy turns the warning into an error).
 #![warn(missing_docs)]
 // Loops over the two axes [x, y] index several arrays at once; indices read best there.
 #![allow(clippy::needless_range_loop)]
-pub mod calibrate;
+pub mod backend;
+pub mod check;
 pub mod controller;
 pub mod error;
+pub mod fault_outcome;
+pub mod fault_table;
 pub mod faults;
 pub mod files;
 pub mod metrics;
@@ -18,6 +22,7 @@ pub mod pil;
 pub mod ranking;
 pub mod replay;
 pub mod rig_log;
+pub mod run_result;
 pub mod runner;
 pub mod scene;
 pub mod schedule;
@@ -27,7 +32,9 @@ pub mod sweep;
 pub mod trace;
 pub mod verdict;
 
+pub use backend::Backend;
 pub use error::{ErrorKind, LabError};
-pub use runner::{Backend, End, RunOptions, RunResult, drive, run, run_on, run_with};
+pub use run_result::{End, RunResult};
+pub use runner::{RunOptions, drive, run, run_on, run_with};
 pub use scene::{Scene, SceneError};
 pub use session::{Command, Twin};

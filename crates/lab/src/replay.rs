@@ -3,11 +3,13 @@
 //! settle / never-settle pattern of Table 4, the claims that hold). A set of overrides replays
 //! the paper on another lab (the same change in every scene; controller keys are refused).
 
+use crate::backend::Backend;
 use crate::error::LabError;
 use crate::metrics::Metrics;
 use crate::overrides::{Override, load_scene, parse_scene};
 use crate::paper;
-use crate::runner::{Backend, End, RunOptions, RunResult, run_with};
+use crate::run_result::{End, RunResult};
+use crate::runner::{RunOptions, run_with};
 use crate::scene::Scene;
 use crate::verdict::{Verdict, verdicts};
 use std::path::{Path, PathBuf};

@@ -2,6 +2,7 @@
 //! says what differs. Unknown keys are rejected, and every error names the file, the line or
 //! key, and what was expected.
 
+use crate::check::{finite, positive};
 use crate::faults::FaultSpec;
 use crate::faults::spec::Fault;
 use crate::metrics::MetricSettings;
@@ -344,7 +345,7 @@ impl std::fmt::Display for SceneError {
 impl std::error::Error for SceneError {}
 
 /// A TOML error as one line: file, line (when the error has a place in `text`), message.
-pub(crate) fn toml_error(text: &str, path: &Path, e: &toml::de::Error) -> SceneError {
+pub fn toml_error(text: &str, path: &Path, e: &toml::de::Error) -> SceneError {
     let line = e
         .span()
         .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
@@ -665,23 +666,5 @@ pub fn steps_per_period(ts: f64, dt: f64) -> Result<usize, String> {
         Err(format!(
             "plant.physics.dt_s ({dt} s) must divide the control period T_s (controller.ts_s, {ts} s) into whole steps"
         ))
-    }
-}
-
-/// `Ok` for a finite number above zero; the error names `key`.
-pub(crate) fn positive(v: f64, key: &str) -> Result<(), String> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(format!("{key} must be a positive number, got {v}"))
-    }
-}
-
-/// `Ok` for a finite number; the error names `key`.
-pub(crate) fn finite(v: f64, key: &str) -> Result<(), String> {
-    if v.is_finite() {
-        Ok(())
-    } else {
-        Err(format!("{key} must be a finite number, got {v}"))
     }
 }

@@ -140,7 +140,7 @@ impl SetpointSchedule {
 
     /// Checks the schedule's numbers; the error names the key and the expectation.
     pub fn validate(&self) -> Result<(), String> {
-        let finite = |v: f64, key: &str| crate::scene::finite(v, &format!("setpoints.{key}"));
+        let finite = |v: f64, key: &str| crate::check::finite(v, &format!("setpoints.{key}"));
         match self {
             SetpointSchedule::Steps { steps } => {
                 if steps.is_empty() {

@@ -28,7 +28,7 @@
 use crate::controller::plan;
 use crate::faults::Injector;
 use crate::metrics;
-use crate::runner::{End, RunResult};
+use crate::run_result::{End, RunResult};
 use crate::scene::Scene;
 use crate::trace::TraceRow;
 use ballplate_control::filters::no_touch_hold::is_touch;

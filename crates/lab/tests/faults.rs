@@ -6,7 +6,7 @@
 
 use ballplate_lab::End;
 use ballplate_lab::RunResult;
-use ballplate_lab::faults::{FaultOutcome, fault_outcome, fault_span};
+use ballplate_lab::fault_outcome::{FaultOutcome, fault_outcome, fault_span};
 use ballplate_lab::scene::Scene;
 use std::path::PathBuf;
 

@@ -11,7 +11,7 @@ use std::path::PathBuf;
 use std::sync::LazyLock;
 
 use ballplate_lab::overrides::{Override, parse_scene};
-use ballplate_lab::schema::{FileKind, KeyDoc, keys, schema};
+use ballplate_lab::schema::{KeyDoc, keys, scene_schema};
 use ballplate_lab::{End, Scene, run};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
@@ -56,7 +56,7 @@ static BASES: LazyLock<Vec<(PathBuf, String)>> = LazyLock::new(|| {
 /// Every value key of the scene schema (not the tables, not the keys inside arrays of
 /// tables, which no dotted override can address).
 static KEYS: LazyLock<Vec<KeyDoc>> = LazyLock::new(|| {
-    keys(&schema(FileKind::Scene))
+    keys(&scene_schema())
         .into_iter()
         .filter(|k| !k.is_table && !k.key.contains("[]"))
         .collect()

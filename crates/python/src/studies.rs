@@ -1,7 +1,7 @@
 //! `ballplate.replay`, `ballplate.sweep` and `ballplate.calibrate`: the command line's
 //! `replay`, `sweep` and `calibrate` verbs, each one call of the library function the command
 //! calls (`ballplate_lab::replay::replay`, `ballplate_lab::sweep::run_sweep`,
-//! `ballplate_lab::calibrate::calibrate_until`), with the GIL released and Ctrl-C raising
+//! `ballplate_calibrate::calibrate_until`), with the GIL released and Ctrl-C raising
 //! `KeyboardInterrupt`. Results come back as the objects the command's `--json` prints (the
 //! Python package wraps them with DataFrames). Also the three steps of a sweep that a
 //! distributed runner (Ray, `ballplate.ray`) needs: the expanded points, one point's run, and
@@ -9,7 +9,7 @@
 
 use crate::args::lab_overrides;
 use crate::run::{Run, json_to_py, with_signals};
-use ballplate_lab::calibrate::{self, Calibration, report::Report};
+use ballplate_calibrate::{self as calibrate, Calibration, report::Report};
 use ballplate_lab::overrides::Override;
 use ballplate_lab::replay::{Replay as LabReplay, ReplayOptions, ReplayRun, prepare, replay};
 use ballplate_lab::sweep::journal::{Entry, build_id};

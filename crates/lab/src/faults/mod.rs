@@ -3,16 +3,14 @@
 //! [`injector`] corrupts the panel's samples ([`panel`]), degrades the plant's servos, pushes
 //! or lifts the ball, and delays or resets the controller. The shared tick runs on, exactly as
 //! the firmware would meet the fault; what it does about it is its own business
-//! (`ballplate_control::supervision`). [`outcome`] measures how a run came through.
+//! (`ballplate_control::supervision`). How a run came through is measured by
+//! `crate::fault_outcome`, the table of a folder of fault scenes by `crate::fault_table`.
 
 pub mod injector;
-pub mod outcome;
 pub mod panel;
 pub mod spec;
-pub mod table;
 
 pub use injector::Injector;
-pub use outcome::{FaultOutcome, fault_outcome, fault_span};
 pub use spec::FaultSpec;
 
 /// What fails.

@@ -3,7 +3,7 @@
 //! --defaults` prints; the values are exactly [`Scene::to_toml`]'s, so the text reads back as
 //! the same scene.
 
-use super::{FileKind, KeyDoc, keys, schema};
+use super::{KeyDoc, keys, scene_schema};
 use crate::{Scene, SceneError};
 use std::collections::BTreeSet;
 
@@ -13,7 +13,7 @@ const WIDTH: usize = 96;
 /// `scene` as commented TOML, headed by `title` (comment lines).
 pub fn annotated_scene(scene: &Scene, title: &str) -> Result<String, SceneError> {
     let body = scene.to_toml()?;
-    let docs = keys(&schema(FileKind::Scene));
+    let docs = keys(&scene_schema());
     let find = |key: &str| docs.iter().find(|d| d.key == key);
     let mut out = String::new();
     comment(title, &mut out);

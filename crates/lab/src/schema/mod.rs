@@ -1,5 +1,6 @@
-//! JSON Schemas of ballplate's files (scenes, sweeps, calibrations, plant fragments), generated
-//! from the very types that read them: each key's description is its doc comment, its unit an
+//! JSON Schemas of ballplate's files (scenes, sweeps, plant fragments here; calibrations in
+//! `ballplate_calibrate::schema`, which also lists every kind), generated from the very types
+//! that read them: each key's description is its doc comment, its unit an
 //! `x-unit` keyword beside it, its range the schema's `minimum`/`maximum` keywords, which a test
 //! holds against the validation (`tests/tests/scene_reference.rs`). The reference page
 //! (`scenes/README.md`) and `ballplate scene --defaults` are written from these schemas, so
@@ -10,62 +11,16 @@
 //! and check keys while typing.
 
 mod annotated_scene;
-mod reference_page;
 
 pub use annotated_scene::annotated_scene;
-pub use reference_page::reference_page;
 
 use crate::Scene;
-use crate::calibrate::file::RawFile as CalibrationFile;
 use crate::sweep::SweepFile;
 use ballplate_twin::PlantParams;
+use schemars::JsonSchema;
 use schemars::generate::SchemaSettings;
-use schemars::{JsonSchema, Schema};
 use serde::Deserialize;
 use serde_json::{Map, Value};
-
-/// The kinds of TOML file ballplate reads.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum FileKind {
-    /// One experiment (`ballplate run`, `check`).
-    Scene,
-    /// A grid of scene variants (`ballplate sweep`).
-    Sweep,
-    /// A calibration (`ballplate calibrate`).
-    Calibration,
-    /// Plant keys only (`--plant`, what `calibrate` writes).
-    Plant,
-}
-
-impl FileKind {
-    /// Every kind, in the reference page's order.
-    pub const ALL: [FileKind; 4] = [
-        FileKind::Scene,
-        FileKind::Sweep,
-        FileKind::Calibration,
-        FileKind::Plant,
-    ];
-
-    /// The kind's short name, as in its schema's file name.
-    pub fn name(self) -> &'static str {
-        match self {
-            FileKind::Scene => "scene",
-            FileKind::Sweep => "sweep",
-            FileKind::Calibration => "calibration",
-            FileKind::Plant => "plant",
-        }
-    }
-
-    /// The schema's file name under `scenes/schema/`.
-    pub fn schema_file(self) -> String {
-        format!("{}.schema.json", self.name())
-    }
-
-    /// The kind named `name` (see [`FileKind::name`]).
-    pub fn from_name(name: &str) -> Option<FileKind> {
-        FileKind::ALL.into_iter().find(|k| k.name() == name)
-    }
-}
 
 /// A plant fragment: a `[plant]` table and nothing else.
 #[derive(Deserialize, JsonSchema)]
@@ -80,33 +35,37 @@ struct PlantFile {
     plant: PlantParams,
 }
 
-/// The JSON Schema (draft 07, which taplo and most editors read) of one kind of file.
-pub fn schema(kind: FileKind) -> Value {
-    let generator = SchemaSettings::draft07().into_generator();
-    let (mut root, title): (Schema, &str) = match kind {
-        FileKind::Scene => (generator.into_root_schema_for::<Scene>(), "ballplate scene"),
-        FileKind::Sweep => (
-            generator.into_root_schema_for::<SweepFile>(),
-            "ballplate sweep",
-        ),
-        FileKind::Calibration => (
-            generator.into_root_schema_for::<CalibrationFile>(),
-            "ballplate calibration",
-        ),
-        FileKind::Plant => (
-            generator.into_root_schema_for::<PlantFile>(),
-            "ballplate plant fragment",
-        ),
-    };
+/// The JSON Schema (draft 07, which taplo and most editors read) of the file type `T`, titled
+/// `title`. Every kind of file has its schema made here, the calibration's too
+/// (`ballplate_calibrate::schema`), so the per-axis bounds are spread alike in all of them.
+pub fn schema_for<T: JsonSchema>(title: &str) -> Value {
+    let mut root = SchemaSettings::draft07()
+        .into_generator()
+        .into_root_schema_for::<T>();
     root.insert("title".into(), title.into());
     let mut value = root.to_value();
     spread_per_axis_bounds(&mut value);
     value
 }
 
-/// The schema as committed: pretty JSON with a final newline.
-pub fn schema_text(kind: FileKind) -> String {
-    let mut text = serde_json::to_string_pretty(&schema(kind)).unwrap_or_default();
+/// The schema of a scene (`ballplate run`, `check`).
+pub fn scene_schema() -> Value {
+    schema_for::<Scene>("ballplate scene")
+}
+
+/// The schema of a sweep (`ballplate sweep`).
+pub fn sweep_schema() -> Value {
+    schema_for::<SweepFile>("ballplate sweep")
+}
+
+/// The schema of a plant fragment (`--plant`, what `calibrate` writes).
+pub fn plant_schema() -> Value {
+    schema_for::<PlantFile>("ballplate plant fragment")
+}
+
+/// A schema as committed: pretty JSON with a final newline.
+pub fn committed_text(schema: &Value) -> String {
+    let mut text = serde_json::to_string_pretty(schema).unwrap_or_default();
     text.push('\n');
     text
 }

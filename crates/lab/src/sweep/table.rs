@@ -5,7 +5,7 @@
 
 use super::SweepPoint;
 use super::journal::Entry;
-use crate::runner::{End, RunResult};
+use crate::run_result::{End, RunResult};
 use std::fmt::Write as _;
 
 /// The metric columns, after `index`, the grid keys, `seed` and `end`.

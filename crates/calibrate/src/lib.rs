@@ -4,7 +4,17 @@
 //! plant; a particle swarm or CMA-ES (`optimise`) searches the bounds; a profile around the best
 //! point shows which parameters the data pins down ([`Sensitivity`]); [`interval`] gives each
 //! a 90 % interval and the plausible plants, on which [`predict`] runs the scenes not yet run
-//! on the rig; [`report`] writes the fitted plant as a scene fragment and the report.
+//! on the rig; [`report`] writes the fitted plant as a scene fragment and the report. [`schema`]
+//! lists every kind of file ballplate reads, with its JSON Schema.
+//!
+//! The calibration drives the lab (`ballplate_lab::run` for every candidate plant) and the lab
+//! knows nothing of it: a calibration is a search over scenes run on the twin, not a part of
+//! running one.
+
+// Every public item says what it is (CI's clippy turns the warning into an error).
+#![warn(missing_docs)]
+// Loops over the two axes [x, y] index several arrays at once; indices read best there.
+#![allow(clippy::needless_range_loop)]
 
 pub mod file;
 pub mod interval;
@@ -13,6 +23,7 @@ pub mod objective;
 mod optimise;
 pub mod predict;
 pub mod report;
+pub mod schema;
 pub mod suggest;
 pub mod trajectory;
 
@@ -218,7 +229,7 @@ fn worker_pool(jobs: Option<usize>) -> Result<rayon::ThreadPool, String> {
 /// `KEY[i]`, component i of `KEY`'s array (a single number stands for both axes).
 pub fn values_in(
     cal: &Calibration,
-    overrides: &[crate::overrides::Override],
+    overrides: &[ballplate_lab::overrides::Override],
 ) -> Result<Vec<f64>, String> {
     let value_of = |key: &str| -> Option<Result<f64, String>> {
         let (base, index) = match key.split_once('[') {

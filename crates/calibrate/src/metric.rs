@@ -9,7 +9,7 @@
 //! left the plate) costs every numeric target of its scene [`INCOMPLETE_COST`]: its metrics
 //! cover only part of the run.
 
-use crate::metrics::Metrics;
+use ballplate_lab::metrics::Metrics;
 
 /// Cost of a numeric target whose run ended early: as if a factor 10 off.
 pub const INCOMPLETE_COST: f64 = std::f64::consts::LN_10 * std::f64::consts::LN_10;
@@ -164,7 +164,7 @@ impl Metric {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::calibrate::Observed;
+    use crate::Observed;
 
     #[test]
     fn names_read_back() {

@@ -2,7 +2,7 @@
 //! panel-noise seeds (the scene's own seed + k), the objective is the mean of the per-seed
 //! objectives, and their spread is the objective's own noise.
 
-use ballplate_lab::calibrate::{Calibration, objective};
+use ballplate_calibrate::{Calibration, objective};
 use std::path::PathBuf;
 
 const SCENE: &str = "duration_s = 3.0\nseed = 5\n[controller]\npreset = \"mpc3\"\n[setpoints]\nkind = \"steps\"\nsteps = [{ t_s = 0.0, x_mm = 30.0, y_mm = -20.0 }]\n";

@@ -1,7 +1,8 @@
 //! The reference page of every file key (`scenes/README.md`), written from the schemas: one
 //! table per TOML table, each key with its type, unit, default, range and meaning.
 
-use super::{FileKind, KeyDoc, keys, schema};
+use super::{FileKind, schema};
+use ballplate_lab::schema::{KeyDoc, keys};
 
 /// How a user writes a file, before the tables.
 const INTRODUCTION: &str = r#"# Scene files: every key

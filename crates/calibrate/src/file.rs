@@ -39,8 +39,8 @@
 
 use super::metric::Metric;
 use super::trajectory::{self, Recorded};
-use crate::overrides::{self, Override};
-use crate::scene::{Scene, SceneError};
+use ballplate_lab::overrides::{self, Override};
+use ballplate_lab::scene::{Scene, SceneError};
 use schemars::JsonSchema;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -371,7 +371,7 @@ impl Calibration {
     pub fn parse(text: &str, path: &Path, base: &[Override]) -> Result<Calibration, SceneError> {
         let err = |m: String| SceneError(format!("{}: {m}", path.display()));
         let raw: RawFile =
-            toml::from_str(text).map_err(|e| crate::scene::toml_error(text, path, &e))?;
+            toml::from_str(text).map_err(|e| ballplate_lab::scene::toml_error(text, path, &e))?;
         if raw.fit.is_empty() {
             return Err(err("needs at least one [[fit]] parameter".into()));
         }

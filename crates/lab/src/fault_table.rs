@@ -2,10 +2,10 @@
 //! recovery time, ball kept, when the tick flagged a dead axis or a lost ball — as a Markdown
 //! table, the controllers of each fault side by side.
 
-use super::{FaultOutcome, fault_outcome, fault_span};
 use crate::error::LabError;
+use crate::fault_outcome::{FaultOutcome, fault_outcome, fault_span};
 use crate::overrides::{Override, load_scene};
-use crate::runner::{End, RunResult};
+use crate::run_result::{End, RunResult};
 use crate::scene::Scene;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -50,7 +50,7 @@ pub fn fault_rows(
         .fold(f64::INFINITY, f64::min);
     let results =
         crate::parallel::map_until_stop(&scenes, jobs, None, progress, |(path, scene)| {
-            crate::run(scene, None).map_err(|e| format!("{}: {e}", path.display()))
+            crate::runner::run(scene, None).map_err(|e| format!("{}: {e}", path.display()))
         })?;
     let mut rows = Vec::new();
     for ((path, scene), result) in scenes.iter().zip(results) {

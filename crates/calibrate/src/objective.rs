@@ -21,9 +21,9 @@
 use super::file::{Calibration, Observed};
 use super::metric::Measured;
 use super::trajectory::Recorded;
-use crate::metrics::Metrics;
-use crate::runner;
-use crate::trace::TraceRow;
+use ballplate_lab::metrics::Metrics;
+use ballplate_lab::runner;
+use ballplate_lab::trace::TraceRow;
 use rayon::prelude::*;
 
 /// One scene's run inside an evaluation.
@@ -131,7 +131,7 @@ pub fn simulate(cal: &Calibration, x: &[f64], seeds: usize) -> Result<Sims, Stri
             needed.push((t.scene, t.seed));
         }
     }
-    let scenes: Vec<crate::scene::Scene> = needed
+    let scenes: Vec<ballplate_lab::scene::Scene> = needed
         .iter()
         .map(|&(i, _)| cal.scene_with(i, x).map_err(|e| e.0))
         .collect::<Result<_, _>>()?;
@@ -150,7 +150,7 @@ pub fn simulate(cal: &Calibration, x: &[f64], seeds: usize) -> Result<Sims, Stri
     let pairs: Vec<(usize, usize)> = (0..seeds)
         .flat_map(|k| (0..scenes.len()).map(move |j| (k, j)))
         .collect();
-    let done: Vec<runner::RunResult> = pairs
+    let done: Vec<ballplate_lab::RunResult> = pairs
         .par_iter()
         .map(|&(k, j)| {
             let scene = &scenes[j];

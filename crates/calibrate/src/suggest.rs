@@ -14,9 +14,9 @@
 use super::file::{Calibration, SceneSource, fit_overrides};
 use super::interval::{self, Interval};
 use super::trajectory::Recorded;
-use crate::overrides;
-use crate::runner;
-use crate::trace::TraceRow;
+use ballplate_lab::overrides;
+use ballplate_lab::runner;
+use ballplate_lab::trace::TraceRow;
 use rayon::prelude::*;
 use serde::Serialize;
 

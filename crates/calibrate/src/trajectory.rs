@@ -1,4 +1,4 @@
-//! Recorded trajectories: a run CSV in ballplate's own schema ([`crate::trace::CSV_HEADER`]),
+//! Recorded trajectories: a run CSV in ballplate's own schema ([`ballplate_lab::trace::CSV_HEADER`]),
 //! as `ballplate run --csv` writes it and a rig's logger would, compared sample by sample
 //! with the twin's run of the same scene.
 //!
@@ -9,8 +9,8 @@
 //! The objective's cost of a trajectory is not one run's NMSE but the NMSE of the plant's mean
 //! run over the panel-noise seeds, estimated without bias ([`Recorded::cost`]).
 
-use crate::scene::Scene;
-use crate::trace::{CSV_HEADER, FAULT_COLUMN, TraceRow};
+use ballplate_lab::scene::Scene;
+use ballplate_lab::trace::{CSV_HEADER, FAULT_COLUMN, TraceRow};
 use std::path::Path;
 
 /// The columns a recorded trajectory needs, read off one CSV.

@@ -8,8 +8,8 @@
 use super::file::{Calibration, PredictionScene, fit_overrides};
 use super::interval::{self, Prediction};
 use super::metric::Measured;
-use crate::overrides;
-use crate::runner;
+use ballplate_lab::overrides;
+use ballplate_lab::runner;
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -32,7 +32,7 @@ pub fn predict(cal: &Calibration, plausible: &[Vec<f64>]) -> Result<Vec<ScenePre
     let k = interval::seeds(cal);
     let mut out = Vec::new();
     for p in &cal.predictions {
-        let runs: Vec<(String, crate::metrics::Metrics)> = plausible
+        let runs: Vec<(String, ballplate_lab::metrics::Metrics)> = plausible
             .par_iter()
             .flat_map(|x| (0..k).into_par_iter().map(move |q| (x, q)))
             .map(|(x, q)| run(cal, p, x, q))
@@ -57,7 +57,7 @@ fn run(
     p: &PredictionScene,
     x: &[f64],
     q: usize,
-) -> Result<(String, crate::metrics::Metrics), String> {
+) -> Result<(String, ballplate_lab::metrics::Metrics), String> {
     let mut o = cal.base.clone();
     o.extend(fit_overrides(&cal.fit, x));
     let s = &p.source;

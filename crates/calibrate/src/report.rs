@@ -7,9 +7,9 @@
 use super::file::{Calibration, Observed};
 use super::metric::{Measured, Metric};
 use super::{Fit, Sensitivity};
-use crate::overrides;
-use crate::ranking::spearman;
-use crate::verdict::{self, Verdict};
+use ballplate_lab::overrides;
+use ballplate_lab::ranking::spearman;
+use ballplate_lab::verdict::{self, Verdict};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -313,7 +313,7 @@ impl Report {
             c.of += 1;
             c.right += usize::from(right);
         }
-        let named: Vec<(String, crate::metrics::Metrics)> = fit
+        let named: Vec<(String, ballplate_lab::metrics::Metrics)> = fit
             .best
             .runs
             .iter()
@@ -354,7 +354,7 @@ impl Report {
             settle_flags,
             settle_flags_held_out,
             held_out_inside_prediction,
-            claims: if paper_figures_observed(cal) == crate::paper::SCENES.len() {
+            claims: if paper_figures_observed(cal) == ballplate_lab::paper::SCENES.len() {
                 verdict::verdicts(&named)
             } else {
                 Vec::new()
@@ -458,7 +458,7 @@ impl Report {
                 "- the paper's claims: not judged, the observations cover {} of its {} figure \
                  scenes (each claim compares the controllers of all of them)",
                 self.paper_figures,
-                crate::paper::SCENES.len()
+                ballplate_lab::paper::SCENES.len()
             );
         }
         let _ = writeln!(s, "\n## Fitted plant\n");
@@ -469,7 +469,7 @@ impl Report {
              others at the fit, {} noise seeds each), rises above its minimum by no \
              more than the rise that the rig's noise alone gives at the truth (estimated with \
              the fit's own runs as pseudo-rigs: the *threshold*; method in \
-             `crates/lab/src/calibrate/interval.rs`). *Pinned* means that interval is narrower \
+             `crates/calibrate/src/interval.rs`). *Pinned* means that interval is narrower \
              than {:.0} % of the bounds: only then does the data decide the value. The \
              sensitivity steps each parameter ±{:.0} % of its range from the fit: *rise* is the \
              smaller increase of the objective.\n",
@@ -658,7 +658,7 @@ impl Report {
 /// targets: a scene counts when it reads, with the same base overrides, as the same scene as
 /// one of the paper's (whatever its file is called).
 fn paper_figures_observed(cal: &Calibration) -> usize {
-    let as_run = |s: &crate::scene::Scene| {
+    let as_run = |s: &ballplate_lab::scene::Scene| {
         let mut s = s.clone();
         s.name.clear();
         s.to_toml().ok()
@@ -668,7 +668,7 @@ fn paper_figures_observed(cal: &Calibration) -> usize {
         .iter()
         .map(|t| as_run(&cal.scenes[t.scene].scene))
         .collect();
-    crate::paper::SCENES
+    ballplate_lab::paper::SCENES
         .iter()
         .filter(|(stem, text)| {
             let path = std::path::Path::new("scenes/paper").join(format!("{stem}.toml"));
@@ -696,9 +696,9 @@ fn check_fragment(cal: &Calibration, values: &[f64], text: &str) -> Result<(), S
 impl Report {
     /// The object `ballplate calibrate --json` prints and `report.json` holds: the report with
     /// `sensitivity` {key: curvature}.
-    pub fn to_json(&self) -> Result<serde_json::Value, crate::LabError> {
-        let mut obj =
-            serde_json::to_value(self).map_err(|e| crate::LabError::other(e.to_string()))?;
+    pub fn to_json(&self) -> Result<serde_json::Value, ballplate_lab::LabError> {
+        let mut obj = serde_json::to_value(self)
+            .map_err(|e| ballplate_lab::LabError::other(e.to_string()))?;
         obj["sensitivity"] = serde_json::json!(
             self.parameters
                 .iter()
@@ -720,8 +720,8 @@ impl Report {
     /// Writes `out/plant.toml` (a scene fragment for `--plant`), `out/report.md` and
     /// `out/report.json`, each atomically. They hold only what the fit's seed decides, so the
     /// same file and seed write the same bytes.
-    pub fn write(&self, out: &std::path::Path) -> Result<(), crate::LabError> {
-        use crate::files::write_file;
+    pub fn write(&self, out: &std::path::Path) -> Result<(), ballplate_lab::LabError> {
+        use ballplate_lab::files::write_file;
         let text = serde_json::to_string_pretty(&self.to_json()?).unwrap_or_default();
         write_file(&out.join("plant.toml"), self.plant_toml.as_bytes())?;
         write_file(&out.join("report.md"), self.to_markdown().as_bytes())?;

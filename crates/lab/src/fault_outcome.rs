@@ -3,7 +3,7 @@
 //! good, whether the ball stayed on the plate, and when the controller first flagged a dead
 //! axis or a lost ball.
 
-use super::spec::Fault;
+use crate::faults::spec::Fault;
 use crate::trace::TraceRow;
 
 /// Errors up to this size count as "back" (mm), or twice the error of the 2 s before the
