@@ -3,52 +3,10 @@
 //! sent, resets it with the loop, and treats a NaN answer as no move — the same loop for a
 //! user's law as for the presets.
 
+mod common;
+
 use ballplate_control::*;
-
-fn model() -> DiscreteModel {
-    let ts = 0.05;
-    let (cx, cy) = (1.0189, 1.2453);
-    DiscreteModel {
-        a: [
-            [1.0, ts, 0.0, 0.0],
-            [0.0, 1.0, 0.0, 0.0],
-            [0.0, 0.0, 1.0, ts],
-            [0.0, 0.0, 0.0, 1.0],
-        ],
-        b: [
-            [ts * ts * cx / 2.0, 0.0],
-            [ts * cx, 0.0],
-            [0.0, ts * ts * cy / 2.0],
-            [0.0, ts * cy],
-        ],
-        c: [[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]],
-        ts,
-    }
-}
-
-fn settings(constraints: Constraints) -> LoopSettings {
-    LoopSettings {
-        model: model(),
-        calibration: PanelCalibration::paper(),
-        filters: FilterConfig::paper(),
-        kalman: KalmanConfig {
-            l: [[0.5, 0.0], [2.0, 0.0], [0.0, 0.5], [0.0, 2.0]],
-        },
-        constraints,
-        pwm: PwmScaling::PAPER,
-        supervision: Supervision {
-            level_after_unseen_periods: 10,
-            dead_axis_after_periods: 5,
-        },
-    }
-}
-
-/// 50 samples of a ball resting at `pos` (m).
-fn seen(pos: [f32; 2]) -> [[f32; 2]; 50] {
-    let cal = PanelCalibration::paper();
-    let c = [0, 1].map(|a| cal.count_at_centre[a] + pos[a] / cal.metres_per_count[a]);
-    [c; 50]
-}
+use common::*;
 
 /// A law that answers a fixed target and records what the loop told it.
 #[derive(Clone, Copy, Debug, Default)]

@@ -1,46 +1,10 @@
 //! A ball never seen keeps the plate level. (That no sensor input, however broken, makes the
 //! tick panic or leave its limits is the property of `tick_properties.rs`.)
 
+mod common;
+
 use ballplate_control::*;
-
-fn model() -> DiscreteModel {
-    let ts = 0.05;
-    let (cx, cy) = (1.0189, 1.2453);
-    DiscreteModel {
-        a: [
-            [1.0, ts, 0.0, 0.0],
-            [0.0, 1.0, 0.0, 0.0],
-            [0.0, 0.0, 1.0, ts],
-            [0.0, 0.0, 0.0, 1.0],
-        ],
-        b: [
-            [ts * ts * cx / 2.0, 0.0],
-            [ts * cx, 0.0],
-            [0.0, ts * ts * cy / 2.0],
-            [0.0, ts * cy],
-        ],
-        c: [[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]],
-        ts,
-    }
-}
-
-fn config(controller: ControllerGains) -> LoopConfig {
-    LoopConfig {
-        model: model(),
-        calibration: PanelCalibration::paper(),
-        filters: FilterConfig::paper(),
-        kalman: KalmanConfig {
-            l: [[0.5, 0.0], [2.0, 0.0], [0.0, 0.5], [0.0, 2.0]],
-        },
-        controller,
-        constraints: Constraints::paper(),
-        pwm: PwmScaling::PAPER,
-        supervision: Supervision {
-            level_after_unseen_periods: 10,
-            dead_axis_after_periods: 5,
-        },
-    }
-}
+use common::*;
 
 fn controllers() -> Vec<ControllerGains> {
     let mut literal = MpcLiteral {
@@ -84,13 +48,6 @@ fn no_ball_ever_seen_keeps_the_plate_level() {
             assert_eq!(out.estimate, None);
         }
     }
-}
-
-/// A period of `n` samples of the ball at `pos` [m] (ADC counts of the paper's calibration).
-fn seen(pos: [f32; 2]) -> [[f32; 2]; 50] {
-    let cal = PanelCalibration::paper();
-    let c = [0, 1].map(|a| cal.count_at_centre[a] + pos[a] / cal.metres_per_count[a]);
-    [c; 50]
 }
 
 /// Ticks with the ball held 30 mm off the set-point, so that every controller tilts the plate.
