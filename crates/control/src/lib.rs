@@ -25,6 +25,7 @@ pub mod law;
 pub mod linalg;
 pub mod projection;
 pub mod pwm;
+pub mod qp;
 pub mod supervision;
 pub mod telemetry;
 pub mod tick;
