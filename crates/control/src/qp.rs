@@ -16,6 +16,9 @@
 //! ([`QP_N_MAX`], [`QP_ROWS_MAX`]), a non-finite or indefinite H is refused, an infinite bound
 //! is a side that never binds.
 
+// Matrix factors are updated entry by entry, by row and column index; indices read best there.
+#![allow(clippy::needless_range_loop)]
+
 /// Most variables: the moves of one axis over the control horizon.
 pub const QP_N_MAX: usize = 8;
 /// Most two-sided constraint rows.
@@ -187,8 +190,8 @@ fn inverse_factor(qp: &Qp) -> Option<[[f32; QP_N_MAX]; QP_N_MAX]> {
                 s -= l[i][p] * l[k][p];
             }
             if i == k {
-                // `!(s > 0)` also refuses NaN.
-                if !(s > 0.0) || !s.is_finite() {
+                // Refuses NaN too.
+                if !(s.is_finite() && s > 0.0) {
                     return None;
                 }
                 l[i][i] = libm::sqrtf(s);

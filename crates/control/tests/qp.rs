@@ -10,6 +10,9 @@
 //! size at the unconstrained optimum (the solver steps from there), and complementarity to
 //! 1e-4 of the scale times the row's size.
 
+// Matrices are read by row and column index; indices read best there.
+#![allow(clippy::needless_range_loop)]
+
 use ballplate_control::qp::*;
 
 /// A deterministic generator (xorshift64*), so every run meets the same problems.
