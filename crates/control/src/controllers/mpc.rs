@@ -83,6 +83,9 @@ fn reduced_move(r: &MpcReduced, inp: &MpcInputs, w: &[f32; 4], by_axis: bool) ->
     ]
 }
 
+// Out of line: inlined into the law, LLVM lays the horizon's walk out some 1 900 instructions
+// longer on the M4 (firmware/README.md).
+#[inline(never)]
 fn literal_move(l: &MpcLiteral, model: &DiscreteModel, inp: &MpcInputs, w: &[f32; 4]) -> [f32; 2] {
     let n = l.n.min(crate::config::N_MAX);
     let mut du = [0.0f32; 2];
@@ -123,9 +126,13 @@ impl ExplicitMpc {
     }
 }
 
-impl ControlLaw for ExplicitMpc {
+impl ExplicitMpc {
+    /// Eq. 34's inputs for this period — the estimate, ν(k) (eq. 28), d(k) (eq. 29, held
+    /// while a period has no measurement), u(k−1), the set-point — and B u(k−1); `None`
+    /// without an estimate. Every MPC law of the crate starts here, so they all see one
+    /// disturbance model.
     #[inline]
-    fn control(&mut self, i: &LawInputs<'_>) -> Option<Action> {
+    pub(crate) fn period_inputs(&mut self, i: &LawInputs<'_>) -> Option<(MpcInputs, [f32; 4])> {
         let x = i.estimate?;
         // ν(k) = x(k) − A x(k−1) − B u(k−1) (eq. 28), where x(k−1) is the last tick's
         // estimate, the state the Kalman step started from: its prediction x⁻ is exactly
@@ -150,6 +157,14 @@ impl ControlLaw for ExplicitMpc {
             output_disturbance: d,
             setpoint: i.setpoint,
         };
+        Some((inputs, b_u))
+    }
+}
+
+impl ControlLaw for ExplicitMpc {
+    #[inline]
+    fn control(&mut self, i: &LawInputs<'_>) -> Option<Action> {
+        let (inputs, b_u) = self.period_inputs(i)?;
         Some(Action::Move(explicit_move_given_bu(
             &self.law,
             i.model,
