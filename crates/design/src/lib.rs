@@ -12,6 +12,7 @@ pub mod error;
 pub mod kalman;
 pub mod lqr;
 pub mod mpc;
+pub mod mpc_qp;
 pub mod place;
 pub mod plant;
 pub mod presets;
@@ -23,6 +24,7 @@ pub use error::{DesignError, Result};
 pub use kalman::{KalmanDesign, KalmanNoise, dlqe, estimator_poles, kalman};
 pub use lqr::{dare, dlqr};
 pub use mpc::{MpcMatrices, MpcReducedGains, mpc};
+pub use mpc_qp::{constrained_mpc, qp_gains};
 pub use place::{acker, closed_loop_poles, eigenvalues, place, spectral_radius};
 pub use plant::{ContinuousModel, Geometry, continuous_model};
 pub use presets::{

@@ -30,6 +30,8 @@ pub struct MpcMatrices {
     pub psi: DVector<f64>,
     /// Diagonal of Λ, n_u N_u.
     pub lambda: DVector<f64>,
+    /// The Hessian of the MPC cost over the moves, M_xᵀC̃ᵀΨC̃M_x + Λ, n_u N_u × n_u N_u.
+    pub hessian: DMatrix<f64>,
     /// (M_xᵀC̃ᵀΨC̃M_x + Λ)⁻¹ M_xᵀC̃ᵀΨ, n_u N_u × n_y N: the whole unconstrained move sequence.
     pub gain: DMatrix<f64>,
     /// K_nu (eq. 35): the first n_u rows of `gain`.
@@ -163,9 +165,12 @@ pub fn mpc(
             min_eigenvalue: min,
         });
     }
-    let chol = hessian.cholesky().ok_or(DesignError::SingularHessian {
-        min_eigenvalue: min,
-    })?;
+    let chol = hessian
+        .clone()
+        .cholesky()
+        .ok_or(DesignError::SingularHessian {
+            min_eigenvalue: min,
+        })?;
     let gain = chol.solve(&psi_cm.transpose());
     let k_nu = gain.rows(0, n_in).into_owned();
     Ok(MpcMatrices {
@@ -178,6 +183,7 @@ pub fn mpc(
         i_y,
         psi,
         lambda,
+        hessian,
         gain,
         k_nu,
         b: b.clone(),

@@ -6,11 +6,15 @@
 //! cargo run --release --example custom_controller -- scenes/paper/fig11_lqr2.toml \
 //!     --set 'plant.plate.level_error_rad[1]=0.002' --json
 //! cargo run --release --example custom_controller -- scenes/paper/fig05_mpc3.toml --law cascade
+//! cargo run --release --example custom_controller -- scenes/paper/fig05_mpc3.toml --law mpc_qp \
+//!     --set constraints.u_max_deg=5
 //! ```
 //!
 //! Copy this file and swap the law for your own [`ballplate_control::ControlLaw`].
 
+use ballplate_control::controllers::constrained_mpc::ConstrainedMpc;
 use ballplate_control::{ControlLoop, Controller};
+use ballplate_design::{Preset, constrained_mpc, design};
 use ballplate_lab::controller::{design_options, loop_settings};
 use ballplate_lab::overrides::{self, load_plant_file, load_scene};
 use ballplate_lab::{Twin, drive};
@@ -27,9 +31,10 @@ use std::process::ExitCode;
 struct Args {
     /// The scene file (TOML).
     scene: PathBuf,
-    /// The law: `lqi` (LQR with integral action, designed for the scene's plant) or `cascade`
-    /// (v_ref = −2 (x − x_sp), u = −2.5 (ẋ − v_ref) per axis).
-    #[arg(long, default_value = "lqi", value_parser = ["lqi", "cascade"])]
+    /// The law: `lqi` (LQR with integral action, designed for the scene's plant), `cascade`
+    /// (v_ref = −2 (x − x_sp), u = −2.5 (ẋ − v_ref) per axis) or `mpc_qp` (the scene's MPC
+    /// preset with its limits imposed on every move of the horizon, a QP solved each period).
+    #[arg(long, default_value = "lqi", value_parser = ["lqi", "cascade", "mpc_qp"])]
     law: String,
     /// Replace one scene key, KEY=VALUE (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -96,6 +101,17 @@ fn run(args: &Args) -> Result<(), (u8, String)> {
             loop_settings(&scene).map_err(in_scene)?,
             Cascade { k_p: 2.0, k_v: 2.5 },
         )),
+        "mpc_qp" => {
+            let preset = Preset::from_name(&scene.controller.preset)
+                .map_err(|e| in_scene(format!("controller.preset: {e}")))?;
+            let gains = design(preset, &design_options(&scene))
+                .and_then(|d| constrained_mpc(&d))
+                .map_err(|e| in_scene(format!("controller.preset: {e}")))?;
+            Box::new(ControlLoop::with_law(
+                loop_settings(&scene).map_err(in_scene)?,
+                ConstrainedMpc::new(gains),
+            ))
+        }
         // Designed from the scene's own plant (linkage, T_s).
         _ => {
             let lqi = design_lqi(&design_options(&scene), &WEIGHTS)

@@ -3,6 +3,7 @@
 //! around them (`crate::ControlLoop`) projects it (eq. 36) and scales it for the timer.
 //! [`preset::PresetLaw`] chooses among them from a configuration's gains.
 
+pub mod constrained_mpc;
 pub mod mpc;
 pub mod open_loop;
 pub mod pid;

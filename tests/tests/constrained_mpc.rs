@@ -1,0 +1,119 @@
+//! The constrained MPC (`ballplate_control::controllers::constrained_mpc`, gains from
+//! `ballplate_design::constrained_mpc`) in the paper's loop on the twin, against the explicit
+//! law with projection (eq. 34-36) that the MPC presets run.
+
+use ballplate_control::controllers::constrained_mpc::ConstrainedMpc;
+use ballplate_control::{ControlLaw, ControlLoop, Controller, ControllerGains, MpcLaw};
+use ballplate_design::{Preset, constrained_mpc, design};
+use ballplate_lab::controller::{PresetController, design_options, loop_settings};
+use ballplate_lab::overrides::{load_scene, parse};
+use ballplate_lab::{Backend, Command, Scene, Twin};
+use ballplate_tests::repo_path;
+
+fn scene(sets: &[&str]) -> Scene {
+    let sets: Vec<_> = sets.iter().map(|s| parse(s).unwrap()).collect();
+    load_scene(&repo_path("scenes/paper/fig05_mpc3.toml"), &sets).unwrap()
+}
+
+fn qp_loop(scene: &Scene) -> ControlLoop<ConstrainedMpc> {
+    let preset = Preset::from_name(&scene.controller.preset).unwrap();
+    let gains = constrained_mpc(&design(preset, &design_options(scene)).unwrap()).unwrap();
+    ControlLoop::with_law(loop_settings(scene).unwrap(), ConstrainedMpc::new(gains))
+}
+
+/// One period's compare values, and whether the law solved a QP on either axis.
+type Tick = ([u16; 2], bool);
+
+/// Runs `scene` to its end with `controller`; `solved` reads it after every tick.
+fn run<C: Controller>(
+    scene: &Scene,
+    controller: &mut C,
+    mut solved: impl FnMut(&C) -> bool,
+) -> Vec<Tick> {
+    let mut twin = Twin::new(scene, None).unwrap();
+    let mut ticks = Vec::new();
+    while !twin.is_done() {
+        let period = twin.period();
+        let setpoint = [period.setpoint[0] as f32, period.setpoint[1] as f32];
+        let out = controller.tick(period.raw, setpoint);
+        ticks.push((out.compare, solved(controller)));
+        twin.step(Command::Compare(out.compare), Some(&out));
+    }
+    ticks
+}
+
+fn run_explicit(scene: &Scene) -> Vec<Tick> {
+    let mut preset = PresetController::start(scene, &Backend::Sil).unwrap();
+    run(scene, &mut preset, |_| false)
+}
+
+fn run_qp(scene: &Scene) -> (Vec<Tick>, u32, u32) {
+    let mut lp = qp_loop(scene);
+    let (mut most_steps, mut fell_back) = (0, 0);
+    let ticks = run(scene, &mut lp, |lp| {
+        let r = lp.law().last_report();
+        most_steps = most_steps.max(r.steps[0]).max(r.steps[1]);
+        fell_back += u32::from(r.fell_back[0]) + u32::from(r.fell_back[1]);
+        r.solved[0] || r.solved[1]
+    });
+    (ticks, most_steps, fell_back)
+}
+
+#[test]
+fn the_first_move_is_the_presets_own_gains() {
+    for preset in [Preset::Mpc1, Preset::Mpc2, Preset::Mpc3] {
+        let d = design(preset, &ballplate_design::DesignOptions::default()).unwrap();
+        let g = constrained_mpc(&d).unwrap();
+        let ControllerGains::Mpc(MpcLaw::Reduced(explicit)) = d.gains else {
+            panic!("{preset:?} is a reduced MPC")
+        };
+        assert_eq!(g.moves[0], explicit, "{preset:?}");
+        assert_eq!(g.n_u, 5);
+        assert!(ConstrainedMpc::new(g).is_decoupled());
+    }
+}
+
+#[test]
+fn where_no_limit_binds_the_law_is_the_explicit_law_bit_for_bit() {
+    // Limits wide enough that the unconstrained optimum never reaches them.
+    let s = scene(&["constraints.u_max_deg=60"]);
+    let (qp, _, _) = run_qp(&s);
+    assert!(qp.iter().all(|(_, solved)| !solved), "a limit bound at 60°");
+    let explicit = run_explicit(&s);
+    assert_eq!(qp.len(), explicit.len());
+    assert!(qp.iter().zip(&explicit).all(|(a, b)| a.0 == b.0));
+}
+
+#[test]
+fn until_a_limit_binds_over_the_horizon_the_law_is_the_explicit_law() {
+    // At ±5° the horizon's later moves reach the limit in the first step's swing.
+    let s = scene(&["constraints.u_max_deg=5"]);
+    let (qp, most_steps, fell_back) = run_qp(&s);
+    let explicit = run_explicit(&s);
+    let first = qp
+        .iter()
+        .position(|(_, solved)| *solved)
+        .expect("no QP was solved on Figure 5");
+    assert!(qp[..first].iter().zip(&explicit).all(|(a, b)| a.0 == b.0));
+    assert!(
+        most_steps >= 1 && fell_back == 0,
+        "steps {most_steps}, fell back {fell_back}"
+    );
+}
+
+#[test]
+fn with_one_move_the_law_is_the_projection() {
+    // N_u = 1: clipping Δu then u (eq. 36) is the exact optimum, so the two loops send the
+    // same compare values although the limit binds.
+    let s = scene(&["controller.nu=1", "constraints.u_max_deg=4"]);
+    let (qp, _, fell_back) = run_qp(&s);
+    let explicit = run_explicit(&s);
+    assert!(
+        qp.iter().any(|(_, solved)| *solved),
+        "the 4° limit never bound"
+    );
+    assert_eq!(fell_back, 0);
+    assert_eq!(qp.len(), explicit.len());
+    let differ = qp.iter().zip(&explicit).filter(|(a, b)| a.0 != b.0).count();
+    assert_eq!(differ, 0, "{differ} of {} periods differ", qp.len());
+}
