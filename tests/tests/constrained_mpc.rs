@@ -2,7 +2,11 @@
 //! `ballplate_design::constrained_mpc`) in the paper's loop on the twin, against the explicit
 //! law with projection (eq. 34-36) that the MPC presets run.
 
-use ballplate_control::controllers::constrained_mpc::ConstrainedMpc;
+#[path = "../../crates/control/tests/common/kkt.rs"]
+mod kkt;
+
+use ballplate_control::controllers::constrained_mpc::{ConstrainedMpc, axis_problem};
+use ballplate_control::qp::{QpStatus, solve};
 use ballplate_control::{ControlLaw, ControlLoop, Controller, ControllerGains, MpcLaw};
 use ballplate_design::{Preset, constrained_mpc, design};
 use ballplate_lab::controller::{PresetController, design_options, loop_settings};
@@ -11,8 +15,12 @@ use ballplate_lab::{Backend, Command, Scene, Twin};
 use ballplate_tests::repo_path;
 
 fn scene(sets: &[&str]) -> Scene {
+    scene_of("fig05_mpc3", sets)
+}
+
+fn scene_of(name: &str, sets: &[&str]) -> Scene {
     let sets: Vec<_> = sets.iter().map(|s| parse(s).unwrap()).collect();
-    load_scene(&repo_path("scenes/paper/fig05_mpc3.toml"), &sets).unwrap()
+    load_scene(&repo_path(&format!("scenes/paper/{name}.toml")), &sets).unwrap()
 }
 
 fn qp_loop(scene: &Scene) -> ControlLoop<ConstrainedMpc> {
@@ -116,4 +124,66 @@ fn with_one_move_the_law_is_the_projection() {
     assert_eq!(qp.len(), explicit.len());
     let differ = qp.iter().zip(&explicit).filter(|(a, b)| a.0 != b.0).count();
     assert_eq!(differ, 0, "{differ} of {} periods differ", qp.len());
+}
+
+#[test]
+fn every_qp_met_in_the_nine_scenes_ends_at_its_optimum() {
+    // The problems the loop itself poses: the nine paper scenes' set-points, plants and
+    // faults, MPC3 and MPC1 under tight limits (±5°, 1° per period), each QP rebuilt from the
+    // law's report and checked against the optimality conditions.
+    let scenes = [
+        "fig03_mpc1",
+        "fig04_mpc2",
+        "fig05_mpc3",
+        "fig07_pi",
+        "fig08_pd",
+        "fig09_pid",
+        "fig10_lqr1",
+        "fig11_lqr2",
+        "fig12_lqr3",
+    ];
+    let mut checked = 0;
+    let mut with_du_bound = 0;
+    for name in scenes {
+        for preset in ["mpc3", "mpc1"] {
+            let preset_set = format!("controller.preset={preset}");
+            let s = scene_of(
+                name,
+                &[
+                    &preset_set,
+                    "constraints.u_max_deg=5",
+                    "constraints.du_max_deg=1",
+                ],
+            );
+            let constraints = loop_settings(&s).unwrap().constraints;
+            let p = Preset::from_name(preset).unwrap();
+            let gains = constrained_mpc(&design(p, &design_options(&s)).unwrap()).unwrap();
+            let mut lp = qp_loop(&s);
+            let mut failures = Vec::new();
+            run(&s, &mut lp, |lp| {
+                let r = lp.law().last_report();
+                for a in 0..2 {
+                    if !r.solved[a] {
+                        continue;
+                    }
+                    let z0 = r.unconstrained[a];
+                    let qp = axis_problem(&gains, &z0, r.u_prev[a], &constraints, a);
+                    let sol = solve(&qp, &z0, 1e-6, 40);
+                    let v = kkt::kkt_violation(&qp, &z0, &sol);
+                    if sol.status != QpStatus::Optimal || v > 1.0 {
+                        failures.push(format!("{:?}, KKT {v:.2}", sol.status));
+                    }
+                    checked += 1;
+                    with_du_bound += usize::from(sol.y.iter().step_by(2).any(|y| *y != 0.0));
+                }
+                false
+            });
+            assert!(failures.is_empty(), "{name} {preset}: {failures:?}");
+        }
+    }
+    assert!(checked > 1000, "only {checked} QPs were met");
+    assert!(
+        with_du_bound > 100,
+        "a Δu limit bound in only {with_du_bound} QPs"
+    );
 }

@@ -39,8 +39,9 @@ pub struct MpcQpGains {
     pub hessian: [[[f32; QP_N_MAX]; QP_N_MAX]; 2],
 }
 
-/// What the last period's solve did, per axis, for the studies.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+/// What the last period's solve did, per axis, for the studies; with the unconstrained
+/// optimum and u(k−1), [`axis_problem`] rebuilds the problem solved.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct QpReport {
     /// The unconstrained optimum broke a limit, so a QP was solved.
     pub solved: [bool; 2],
@@ -48,6 +49,10 @@ pub struct QpReport {
     pub steps: [u32; 2],
     /// The solve fell back on the explicit move (step cap, crossed limits, a bad number).
     pub fell_back: [bool; 2],
+    /// The unconstrained optimum Δu* over the control horizon, per axis.
+    pub unconstrained: [[f32; QP_N_MAX]; 2],
+    /// u(k−1).
+    pub u_prev: [f32; 2],
 }
 
 /// The constrained MPC law.
@@ -91,9 +96,9 @@ fn breaks_a_limit(z: &[f32; QP_N_MAX], n_u: usize, u_prev: f32, c: &Constraints,
     false
 }
 
-/// The QP of one axis: J's Hessian, g = −H Δu* (so that Δu* is its unconstrained optimum),
-/// the Δu rows and the cumulative u rows.
-fn axis_problem(
+/// The QP of axis `a`: J's Hessian, g = −H Δu* (so that `z0` = Δu* is its unconstrained
+/// optimum), the Δu rows and the cumulative u rows.
+pub fn axis_problem(
     g: &MpcQpGains,
     z0: &[f32; QP_N_MAX],
     u_prev: f32,
@@ -139,7 +144,11 @@ impl ControlLaw for ConstrainedMpc {
             z[1][j] = m[1];
         }
         let mut out = [z[0][0], z[1][0]];
-        self.last = QpReport::default();
+        self.last = QpReport {
+            unconstrained: z,
+            u_prev: i.u_prev,
+            ..QpReport::default()
+        };
         for a in 0..2 {
             if !breaks_a_limit(&z[a], n_u, i.u_prev[a], i.constraints, a) {
                 continue;
