@@ -6,9 +6,12 @@
 //!   environment variable `BALLPLATE_FLOWN` (`pid`, `lqr2`, `mpc1`, …, as `ballplate design`
 //!   takes them);
 //! - `$OUT_DIR/bench_*.rs`: the tick bench's other controllers (LQR2, PID and MPC3 with the
-//!   literal law of eq. 34).
+//!   literal law of eq. 34), and MPC3's constrained form (`bench_mpc3_qp.rs`, the QP law's
+//!   gains beside MPC3's tables).
 
-use ballplate_design::{Design, DesignOptions, MpcForm, Preset, design, emit_rust};
+use ballplate_design::{
+    Design, DesignOptions, MpcForm, Preset, constrained_mpc, design, emit_qp_gains, emit_rust,
+};
 use std::env;
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -44,6 +47,11 @@ fn main() {
         "bench_mpc3_literal.rs",
         &generate(Preset::Mpc3, MpcForm::Literal),
     );
+    let mpc3 = generate(Preset::Mpc3, MpcForm::Reduced);
+    let qp = constrained_mpc(&mpc3).unwrap_or_else(|e| panic!("constrained MPC3: {e}"));
+    let path = out.join("bench_mpc3_qp.rs");
+    fs::write(&path, emit_rust(&mpc3) + &emit_qp_gains(&qp))
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
 }
 
 fn generate(preset: Preset, mpc_form: MpcForm) -> Design {

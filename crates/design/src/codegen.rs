@@ -12,6 +12,7 @@ use ballplate_control::{
 };
 
 use crate::presets::Design;
+use ballplate_control::controllers::constrained_mpc::MpcQpGains;
 
 const CRATE: &str = "ballplate_control";
 
@@ -209,6 +210,40 @@ pub fn emit_rust(design: &Design) -> String {
         s,
         "pub const LOOP_CONFIG: {CRATE}::LoopConfig = {};",
         loop_config_expr(&design.to_loop_config())
+    );
+    s
+}
+
+/// Rust source of `pub const QP_GAINS`, the constrained MPC's gains (`MpcQpGains`), for an
+/// image that flies or measures it beside [`emit_rust`]'s tables.
+pub fn emit_qp_gains(g: &MpcQpGains) -> String {
+    let i = "        ";
+    let moves: Vec<String> = g
+        .moves
+        .iter()
+        .map(|r| {
+            format!(
+                "{CRATE}::MpcReduced {{\n{i}k_sp: {},\n{i}k_x: {},\n{i}k_v: {},\n    }}",
+                mat_lit(&r.k_sp, i),
+                mat_lit(&r.k_x, i),
+                mat_lit(&r.k_v, i)
+            )
+        })
+        .collect();
+    let hessian: Vec<String> = g.hessian.iter().map(|h| mat_lit(h, i)).collect();
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "/// The constrained MPC's gains (every move's rows of eq. 34, the Hessian per axis)."
+    );
+    let _ = writeln!(s, "#[rustfmt::skip]");
+    let _ = writeln!(s, "#[allow(clippy::all)]");
+    let _ = writeln!(
+        s,
+        "pub const QP_GAINS: {CRATE}::controllers::constrained_mpc::MpcQpGains = {CRATE}::controllers::constrained_mpc::MpcQpGains {{\n    n_u: {},\n    moves: [\n    {},\n    ],\n    hessian: [\n    {},\n    ],\n}};",
+        g.n_u,
+        moves.join(",\n    "),
+        hessian.join(",\n    ")
     );
     s
 }

@@ -18,7 +18,7 @@ pub mod plant;
 pub mod presets;
 pub mod report;
 
-pub use codegen::emit_rust;
+pub use codegen::{emit_qp_gains, emit_rust};
 pub use discretise::{DiscreteModel, Discretisation, c2d, discretise, euler, expm};
 pub use error::{DesignError, Result};
 pub use kalman::{KalmanDesign, KalmanNoise, dlqe, estimator_poles, kalman};
