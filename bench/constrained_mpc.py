@@ -3,11 +3,11 @@
 the horizon, solved each period (a QP): Figure 5's scene on the calibrated rig, MPC1-3, the
 arm limit u_max at the paper's 20 deg and tighter. Prints a Markdown table.
 
-    cargo build --release --workspace --bin ballplate --example custom_controller
+    cargo build --release -p ballplate
     python3 bench/constrained_mpc.py [--seed 0]
 
-The explicit law runs as the presets do (`ballplate run`), the QP law through
-`crates/lqi/examples/custom_controller.rs --law mpc_qp`, on the same scene, plant and seed.
+Both run through `ballplate run` on the same scene, plant and seed: the explicit law as the
+presets fly it, the QP law with `--set controller.solver=qp`.
 """
 
 from __future__ import annotations
@@ -41,10 +41,9 @@ def main() -> None:
     p.add_argument("--seed", type=int, default=0)
     args = p.parse_args()
     release = target_dir() / "release"
-    cli, example = release / "ballplate", release / "examples" / "custom_controller"
-    for b in (cli, example):
-        if not os.access(b, os.X_OK):
-            raise SystemExit(f"{b}: not built (see the command in this script's docstring)")
+    cli = release / "ballplate"
+    if not os.access(cli, os.X_OK):
+        raise SystemExit(f"{cli}: not built (see the command in this script's docstring)")
     print("| preset | u_max ° | ISE x / y, explicit | ISE x / y, QP | settling s x / y, explicit | "
           "settling s x / y, QP | overshoot % x / y, explicit | overshoot % x / y, QP |")
     print("|---|---|---|---|---|---|---|---|")
@@ -53,7 +52,7 @@ def main() -> None:
             common = [SCENE, "--plant", PLANT, "--seed", str(args.seed), "--json",
                       "--set", f"controller.preset={preset}", "--set", f"constraints.u_max_deg={u_max}"]
             ex = run([str(cli), "run", *common])
-            qp = run([str(example), *common, "--law", "mpc_qp"])
+            qp = run([str(cli), "run", *common, "--set", "controller.solver=qp"])
 
             def pair(d: dict, key: str) -> str:
                 v = d[key]

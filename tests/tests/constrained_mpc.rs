@@ -187,3 +187,59 @@ fn every_qp_met_in_the_nine_scenes_ends_at_its_optimum() {
         "a Δu limit bound in only {with_du_bound} QPs"
     );
 }
+
+#[test]
+fn one_scene_key_runs_an_mpc_preset_with_the_qp_solver() {
+    let s = scene(&["constraints.u_max_deg=5", "controller.solver=qp"]);
+    let r = ballplate_lab::run(&s, None).unwrap();
+    assert_eq!(r.controller, "mpc3_qp");
+    // The same loop as the law run by hand, period for period.
+    let (by_hand, _, _) = run_qp(&scene(&["constraints.u_max_deg=5"]));
+    assert_eq!(r.trace.len(), by_hand.len());
+    assert!(
+        r.trace
+            .iter()
+            .zip(&by_hand)
+            .all(|(row, (compare, _))| row.compare == *compare)
+    );
+    // And the explicit solver is the preset as it always ran.
+    let explicit = ballplate_lab::run(&scene(&["controller.solver=explicit"]), None).unwrap();
+    let preset = ballplate_lab::run(&scene(&[]), None).unwrap();
+    assert_eq!(explicit.controller, "mpc3");
+    assert_eq!(explicit.trace.len(), preset.trace.len());
+    assert!(
+        explicit
+            .trace
+            .iter()
+            .zip(&preset.trace)
+            .all(|(a, b)| a.compare == b.compare)
+    );
+}
+
+#[test]
+fn the_solver_key_is_refused_where_it_cannot_apply() {
+    let refused = |sets: &[&str], says: &str| {
+        let sets: Vec<_> = sets.iter().map(|s| parse(s).unwrap()).collect();
+        let path = repo_path("scenes/paper/fig05_mpc3.toml");
+        let e = load_scene(&path, &sets).map(|_| ()).unwrap_err().0;
+        assert!(e.contains(says), "{e}");
+    };
+    refused(
+        &["controller.solver=exact"],
+        "controller.solver must be \"explicit\" or \"qp\"",
+    );
+    refused(
+        &["controller.preset=lqr2", "controller.solver=qp"],
+        "controller.solver does not apply to preset \"lqr2\"",
+    );
+    refused(
+        &["controller.solver=qp", "controller.law=literal"],
+        "leave controller.law unset",
+    );
+    let s = scene(&["controller.solver=qp"]);
+    let elf = std::path::Path::new("no-such-image.elf");
+    let e = PresetController::start(&s, &Backend::Pil { elf })
+        .err()
+        .unwrap();
+    assert!(e.contains("not flown in the PIL image"), "{e}");
+}

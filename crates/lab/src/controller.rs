@@ -6,13 +6,14 @@
 use crate::backend::Backend;
 use crate::pil::PilLoop;
 use crate::scene::{OpenLoopStep, Scene};
+use ballplate_control::controllers::constrained_mpc::{ConstrainedMpc, MpcQpGains};
 use ballplate_control::{
     Averaging, Constraints, ControlLoop, Controller, ControllerGains, FilterConfig, LoopConfig,
     LoopSettings, PwmScaling, TickOutput,
 };
 use ballplate_design::{
     DesignError, DesignOptions, Discretisation, Geometry, KalmanNoise, MpcForm, Overrides,
-    PidAxisSettings, Preset, design, supervision_for,
+    PidAxisSettings, Preset, constrained_mpc, design, supervision_for,
 };
 
 /// What the runner needs to close the loop.
@@ -22,8 +23,11 @@ pub struct ScenePlan {
     pub loop_config: LoopConfig,
     /// The open-loop input schedule, for an open-loop controller.
     pub open_loop: Option<OpenLoopSchedule>,
-    /// The controller's name, as runs report it.
+    /// The controller's name, as runs report it (`mpc3_qp` for MPC3 with `solver = "qp"`).
     pub controller_name: String,
+    /// The constrained MPC's gains, when the scene asks for the QP solver
+    /// (`controller.solver = "qp"`): the loop then runs [`ConstrainedMpc`], not the preset.
+    pub qp_gains: Option<MpcQpGains>,
 }
 
 /// Servo-arm angles of an open-loop experiment, held from each step's time on.
@@ -182,10 +186,21 @@ pub fn plan(scene: &Scene) -> Result<ScenePlan, String> {
     if open_loop {
         loop_config.controller = ControllerGains::OpenLoop;
     }
+    let qp = scene.controller.solver.as_deref() == Some("qp");
+    let qp_gains = if qp {
+        Some(constrained_mpc(&d).map_err(|e| format!("controller.solver: {e}"))?)
+    } else {
+        None
+    };
     Ok(ScenePlan {
         loop_config,
         open_loop: open_loop.then(|| OpenLoopSchedule(scene.controller.schedule.clone())),
-        controller_name: scene.controller.preset.clone(),
+        controller_name: if qp {
+            format!("{}_qp", scene.controller.preset)
+        } else {
+            scene.controller.preset.clone()
+        },
+        qp_gains,
     })
 }
 
@@ -209,6 +224,8 @@ pub struct PresetController {
 
 enum PresetBackend {
     Sil(Box<ControlLoop>),
+    /// The constrained MPC (`controller.solver = "qp"`), on the host only.
+    SilQp(Box<ControlLoop<ConstrainedMpc>>),
     Pil(Box<PilLoop>),
 }
 
@@ -218,9 +235,20 @@ impl PresetController {
         let plan = plan(scene)?;
         let config = plan.loop_config;
         Ok(PresetController {
-            backend: match backend {
-                Backend::Sil => PresetBackend::Sil(Box::new(ControlLoop::new(config))),
-                Backend::Pil { elf } => PresetBackend::Pil(Box::new(PilLoop::start(elf, &config)?)),
+            backend: match (backend, plan.qp_gains) {
+                (Backend::Sil, None) => PresetBackend::Sil(Box::new(ControlLoop::new(config))),
+                (Backend::Sil, Some(g)) => PresetBackend::SilQp(Box::new(ControlLoop::with_law(
+                    config.settings(),
+                    ConstrainedMpc::new(g),
+                ))),
+                (Backend::Pil { .. }, Some(_)) => {
+                    return Err(
+                        "controller.solver = \"qp\" is not flown in the PIL image: run it without --pil".into(),
+                    );
+                }
+                (Backend::Pil { elf }, None) => {
+                    PresetBackend::Pil(Box::new(PilLoop::start(elf, &config)?))
+                }
             },
             open_loop: plan.open_loop,
             ts: f64::from(config.model.ts),
@@ -243,6 +271,8 @@ impl Controller for PresetController {
                 }
                 c.tick(raw, setpoint)
             }
+            // An MPC: no open-loop schedule.
+            PresetBackend::SilQp(c) => c.tick(raw, setpoint),
             PresetBackend::Pil(p) => {
                 if let Some(u) = manual {
                     p.set_manual_input(u);
@@ -255,13 +285,14 @@ impl Controller for PresetController {
     fn reset(&mut self) {
         match &mut self.backend {
             PresetBackend::Sil(c) => Controller::reset(c.as_mut()),
+            PresetBackend::SilQp(c) => Controller::reset(c.as_mut()),
             PresetBackend::Pil(p) => p.reset(),
         }
     }
 
     fn failure(&self) -> Option<&str> {
         match &self.backend {
-            PresetBackend::Sil(_) => None,
+            PresetBackend::Sil(_) | PresetBackend::SilQp(_) => None,
             PresetBackend::Pil(p) => p.failure(),
         }
     }

@@ -113,6 +113,12 @@ pub struct ControllerSpec {
     /// K_nu product of eq. 34).
     #[schemars(extend("enum" = ["reduced", "literal"]))]
     pub law: Option<String>,
+    /// MPC solver: `explicit` (default: the unconstrained law of eq. 34, its move projected
+    /// onto the limits, eq. 36, as the paper flies it) or `qp` (the limits imposed on every
+    /// move of the control horizon, a QP per axis solved each period; the move is the explicit
+    /// law's wherever that meets every limit; software in the loop only).
+    #[schemars(extend("enum" = ["explicit", "qp"]))]
+    pub solver: Option<String>,
     /// Design model: `zoh` (default: the exact zero-order hold the paper's gains come from) or
     /// `euler` (the form eq. 21 prints).
     #[schemars(extend("enum" = ["zoh", "euler"]))]
@@ -552,6 +558,9 @@ impl Scene {
     fn validate_controller(&self) -> Result<(), String> {
         let c = &self.controller;
         if c.preset == "open_loop" {
+            if c.solver.is_some() {
+                return Err("controller.solver does not apply to preset \"open_loop\"".into());
+            }
             if c.schedule.is_empty() {
                 return Err("controller.schedule must hold at least one step for open_loop".into());
             }
@@ -574,6 +583,20 @@ impl Scene {
             return Err(format!(
                 "controller.law must be \"reduced\" or \"literal\", got \"{law}\""
             ));
+        }
+        if let Some(s) = c
+            .solver
+            .as_deref()
+            .filter(|s| !["explicit", "qp"].contains(s))
+        {
+            return Err(format!(
+                "controller.solver must be \"explicit\" or \"qp\", got \"{s}\""
+            ));
+        }
+        if c.solver.as_deref() == Some("qp") && c.law.as_deref() == Some("literal") {
+            return Err(
+                "controller.solver = \"qp\" solves the reduced law's problem: leave controller.law unset or \"reduced\"".into(),
+            );
         }
         if let Some(d) = c
             .discretisation
@@ -598,6 +621,7 @@ impl Scene {
                 ("nu", c.nu.is_some(), mpc),
                 ("lambda", c.lambda.is_some(), mpc),
                 ("psi", c.psi.is_some(), mpc),
+                ("solver", c.solver.is_some(), mpc),
                 ("q", c.q.is_some(), lqr),
                 ("r", c.r.is_some(), lqr),
                 ("poles", c.poles.is_some(), preset == Preset::Lqr1),
