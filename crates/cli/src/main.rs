@@ -39,6 +39,10 @@ enum Command {
     Design {
         /// p, pi, pd, pid, lqr1, lqr2, lqr3, mpc1, mpc2, mpc3, or a scene .toml
         target: String,
+        /// MPC solver: `explicit` (eq. 34 and its projection, the paper's) or `qp` (also print
+        /// the constrained MPC's gains). Default: the scene's `controller.solver`, else explicit.
+        #[arg(long, value_name = "SOLVER", value_parser = ["explicit", "qp"])]
+        solver: Option<String>,
         #[arg(long)]
         json: bool,
         /// Write the gains as a Rust source file of const tables for the firmware.
@@ -349,9 +353,10 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Design {
             target,
+            solver,
             json,
             emit_rust,
-        } => design_cmd::run(&target, json, emit_rust.as_deref()),
+        } => design_cmd::run(&target, solver.as_deref(), json, emit_rust.as_deref()),
         Command::Run {
             scene,
             lab,

@@ -53,6 +53,38 @@ fn design_mpc3_json_prints_k_nu_2_by_80() {
 }
 
 #[test]
+fn design_mpc3_with_the_qp_solver_prints_its_hessians_and_moves() {
+    let v = json(&ballplate(&["design", "mpc3", "--solver", "qp", "--json"]));
+    assert_eq!(v["solver"], "qp");
+    let c = &v["constrained_mpc"];
+    assert_eq!(c["n_u"], 5);
+    assert_eq!(c["moves"].as_array().unwrap().len(), 5);
+    for axis in ["hessian_x", "hessian_y"] {
+        let h: Vec<Vec<f64>> = serde_json::from_value(c[axis].clone()).unwrap();
+        assert_eq!(h.len(), 5);
+        for (i, row) in h.iter().enumerate() {
+            assert!(row[i] > 0.0, "{axis}: {h:?}");
+            for (j, x) in row.iter().enumerate() {
+                assert!(
+                    (x - h[j][i]).abs() <= 1e-6 * x.abs().max(1.0),
+                    "{axis} not symmetric"
+                );
+            }
+        }
+    }
+    assert_eq!(v["n"], 40);
+    assert!(
+        json(&ballplate(&["design", "mpc3", "--json"]))
+            .get("constrained_mpc")
+            .is_none()
+    );
+    assert_bad_input(
+        &ballplate(&["design", "lqr2", "--solver", "qp"]),
+        &["lqr2", "--solver qp"],
+    );
+}
+
+#[test]
 fn design_unknown_preset_is_bad_input() {
     assert_bad_input(&ballplate(&["design", "mpc9"]), &["mpc9"]);
 }
