@@ -1,5 +1,6 @@
 //! The processor-in-the-loop image's message loop, written once for every law the images fly
-//! (`src/bin/pil.rs`: the paper's presets; `src/bin/pil_lqi.rs`: the LQI of `crates/lqi`). The
+//! (`src/bin/pil.rs`: the paper's presets; `src/bin/pil_lqi.rs`: the LQI of `crates/lqi`;
+//! `src/bin/pil_qp.rs`: the constrained MPC), each image one line ([`pil_image!`]). The
 //! loop around the law is the core's [`ControlLoop`], the very code the twin runs; what differs
 //! between images is only how a law is built from the link's messages ([`PilLaw`]).
 //!
@@ -9,8 +10,8 @@
 //! - `C w…`: a loop configuration. Reply `OK` or `ERR`. A law built from the configuration
 //!   alone (the presets) starts at once, at power-up; any other law takes it with its own
 //!   message.
-//! - a law's own messages ([`PilLaw::from_message`], [`PilLaw::adjust`]): `G w…` the LQI's
-//!   gains (builds it at power-up from the last configuration), `M ux uy` the open loop's
+//! - a law's own messages ([`PilLaw::from_message`], [`PilLaw::adjust`]): `G w…` the LQI's or
+//!   the constrained MPC's gains (builds it at power-up from the last configuration), `M ux uy` the open loop's
 //!   servo-arm angles. Reply `OK` or `ERR`.
 //! - `T sp_x sp_y n x₀ y₀ … x_{n−1} y_{n−1}`: one control period; reply `U` and the tick's
 //!   output words.
@@ -25,6 +26,7 @@
 
 use crate::pil_link::{Console, hex_line};
 use crate::telemetry_link::Usart1Registers;
+use ballplate_control::controllers::constrained_mpc::{ConstrainedMpc, MpcQpGains};
 use ballplate_control::controllers::open_loop::OpenLoop;
 use ballplate_control::controllers::preset::PresetLaw;
 use ballplate_control::law::ControlLaw;
@@ -114,6 +116,44 @@ impl PilLaw for LqiLaw {
             _ => None,
         }
     }
+}
+
+/// The constrained MPC (a QP each period): its gains arrive as their f32 bits in `G`
+/// (`MpcQpGains::to_words`), so the image runs the very gains the host's SIL run runs.
+impl PilLaw for ConstrainedMpc {
+    const BUILT_BY_CONFIG: bool = false;
+
+    fn from_message(command: u8, words: &[u32]) -> Option<Self> {
+        match command {
+            b'G' => MpcQpGains::from_words(words).map(ConstrainedMpc::new),
+            _ => None,
+        }
+    }
+}
+
+/// A PIL image for the law `$law`: its statics (the message buffer, the configuration and the
+/// loop, too large for the stack of a 64 kB part) and its entry point, which serves the link
+/// ([`serve`]) and then ends QEMU. Each image is this one line and its law's [`PilLaw`].
+#[macro_export]
+macro_rules! pil_image {
+    ($law:ty) => {
+        static mut WORDS: [u32; $crate::pil_loop::WORDS_MAX] = [0; $crate::pil_loop::WORDS_MAX];
+        static mut CONFIG: ballplate_control::LoopConfig = ballplate_control::LoopConfig::EMPTY;
+        static mut LOOP: Option<ballplate_control::ControlLoop<$law>> = None;
+
+        #[cortex_m_rt::entry]
+        fn main() -> ! {
+            // SAFETY: single-threaded, no interrupts use these statics.
+            let words = unsafe { &mut *core::ptr::addr_of_mut!(WORDS) };
+            let config = unsafe { &mut *core::ptr::addr_of_mut!(CONFIG) };
+            let control = unsafe { &mut *core::ptr::addr_of_mut!(LOOP) };
+            $crate::pil_loop::serve(words, config, control);
+            cortex_m_semihosting::debug::exit(cortex_m_semihosting::debug::EXIT_SUCCESS);
+            loop {
+                cortex_m::asm::wfi();
+            }
+        }
+    };
 }
 
 /// The configuration message: its settings kept, and a law built by the configuration alone

@@ -9,8 +9,9 @@ use ballplate_control::controllers::constrained_mpc::{ConstrainedMpc, axis_probl
 use ballplate_control::qp::{QpStatus, solve};
 use ballplate_control::{ControlLaw, ControlLoop, Controller, ControllerGains, MpcLaw};
 use ballplate_design::{Preset, constrained_mpc, design};
-use ballplate_lab::controller::{PresetController, design_options, loop_settings};
+use ballplate_lab::controller::{PresetController, design_options, loop_settings, plan};
 use ballplate_lab::overrides::{load_scene, parse};
+use ballplate_lab::pil::PilLoop;
 use ballplate_lab::{Backend, Command, Scene, Twin};
 use ballplate_tests::repo_path;
 
@@ -242,4 +243,70 @@ fn the_solver_key_is_refused_where_it_cannot_apply() {
         .err()
         .unwrap();
     assert!(e.contains("not flown in the PIL image"), "{e}");
+}
+
+/// The firmware's `pil_qp` image: `BALLPLATE_PIL_QP_ELF`, else the firmware's own target folder.
+fn pil_qp_elf() -> std::path::PathBuf {
+    std::env::var_os("BALLPLATE_PIL_QP_ELF").map_or_else(
+        || repo_path("firmware/target/thumbv7em-none-eabihf/release/pil_qp"),
+        std::path::PathBuf::from,
+    )
+}
+
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware's pil_qp image; .ci/run runs it"]
+fn pil_equals_sil_for_the_constrained_mpc_under_tight_limits() {
+    // Figure 5's first 20 s at ±5° and 1° per period (a QP in most periods of each swing), a
+    // dead panel axis from 8 s to 10 s, and a controller reset at 14 s.
+    let mut s = scene(&[
+        "constraints.u_max_deg=5",
+        "constraints.du_max_deg=1",
+        "controller.solver=qp",
+    ]);
+    let faults = "[[faults]]\nkind = \"panel_dead_axis\"\nt_s = 8.0\nduration_s = 2.0\naxis = \"y\"\n\
+                  [[faults]]\nkind = \"controller_reset\"\nt_s = 14.0\n";
+    let extra: Scene = toml_scene_with_faults(faults);
+    s.faults = extra.faults;
+    s.duration_s = 20.0;
+    let p = Preset::from_name(&s.controller.preset).unwrap();
+    let gains = constrained_mpc(&design(p, &design_options(&s)).unwrap()).unwrap();
+    let mut sil_loop = qp_loop(&s);
+    let mut solved = 0;
+    let sil_ticks = run(&s, &mut sil_loop, |lp| {
+        let r = lp.law().last_report();
+        solved += usize::from(r.solved[0] || r.solved[1]);
+        false
+    });
+    assert!(solved > 20, "only {solved} periods solved a QP");
+    let config = plan(&s).unwrap().loop_config;
+    let mut image = PilLoop::start_with(
+        &pil_qp_elf(),
+        &config,
+        vec![('G', gains.to_words().to_vec())],
+    )
+    .unwrap();
+    let sil =
+        ballplate_lab::drive(&mut Twin::new(&s, None).unwrap(), &mut qp_loop(&s), None).unwrap();
+    let pil = ballplate_lab::drive(&mut Twin::new(&s, None).unwrap(), &mut image, None).unwrap();
+    assert_eq!(sil.trace.len(), sil_ticks.len());
+    assert_eq!(sil.end, pil.end);
+    assert_eq!(sil.trace.len(), pil.trace.len());
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    for (a, b) in sil.trace.iter().zip(&pil.trace) {
+        let t = a.t;
+        assert_eq!(a.compare, b.compare, "t = {t}");
+        assert_eq!(bits(&a.u_cmd), bits(&b.u_cmd), "t = {t}");
+        assert_eq!(bits(&a.kalman), bits(&b.kalman), "t = {t}");
+        assert_eq!(a.flags, b.flags, "t = {t}");
+    }
+    assert_eq!(sil.metrics, pil.metrics);
+}
+
+/// The faults of a scene written as TOML (the same parser as a scene file's).
+fn toml_scene_with_faults(faults: &str) -> Scene {
+    let dir = std::env::temp_dir().join(format!("ballplate-qp-pil-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("faults.toml");
+    std::fs::write(&path, format!("[controller]\npreset = \"mpc3\"\n{faults}")).unwrap();
+    Scene::load(&path).unwrap()
 }

@@ -6,25 +6,6 @@
 #![no_std]
 #![no_main]
 
-use ballplate_control::{ControlLoop, LoopConfig, PresetLaw};
-use ballplate_firmware::pil_loop::{WORDS_MAX, serve};
-use cortex_m_rt::entry;
-use cortex_m_semihosting::debug;
 use panic_halt as _;
 
-static mut WORDS: [u32; WORDS_MAX] = [0; WORDS_MAX];
-static mut CONFIG: LoopConfig = LoopConfig::EMPTY;
-static mut LOOP: Option<ControlLoop<PresetLaw>> = None;
-
-#[entry]
-fn main() -> ! {
-    // SAFETY: single-threaded, no interrupts use these statics.
-    let words = unsafe { &mut *core::ptr::addr_of_mut!(WORDS) };
-    let config = unsafe { &mut *core::ptr::addr_of_mut!(CONFIG) };
-    let control = unsafe { &mut *core::ptr::addr_of_mut!(LOOP) };
-    serve(words, config, control);
-    debug::exit(debug::EXIT_SUCCESS);
-    loop {
-        cortex_m::asm::wfi();
-    }
-}
+ballplate_firmware::pil_image!(ballplate_control::PresetLaw);

@@ -39,6 +39,69 @@ pub struct MpcQpGains {
     pub hessian: [[[f32; QP_N_MAX]; QP_N_MAX]; 2],
 }
 
+/// Words of [`MpcQpGains::to_words`]: N_u, every move's reduced gains (20 floats each), the
+/// two Hessians.
+pub const QP_GAIN_WORDS: usize = 1 + 20 * QP_N_MAX + 2 * QP_N_MAX * QP_N_MAX;
+
+impl MpcQpGains {
+    /// The gains as the wire carries them (the PIL link's `G` message): N_u, then each move's
+    /// K_sp, K_x, K_v row by row, then the x and the y Hessian row by row, floats as their
+    /// bits, so the image runs the very gains the host does.
+    pub fn to_words(&self) -> [u32; QP_GAIN_WORDS] {
+        let mut w = [0u32; QP_GAIN_WORDS];
+        w[0] = self.n_u as u32;
+        let mut i = 1;
+        let mut put = |v: f32| {
+            w[i] = v.to_bits();
+            i += 1;
+        };
+        for m in &self.moves {
+            m.k_sp.iter().flatten().for_each(|&v| put(v));
+            m.k_x.iter().flatten().for_each(|&v| put(v));
+            m.k_v.iter().flatten().for_each(|&v| put(v));
+        }
+        self.hessian
+            .iter()
+            .flatten()
+            .flatten()
+            .for_each(|&v| put(v));
+        w
+    }
+
+    /// Reads [`MpcQpGains::to_words`]; `None` unless exactly [`QP_GAIN_WORDS`] words with
+    /// N_u in 1 ..= [`QP_N_MAX`].
+    pub fn from_words(words: &[u32]) -> Option<MpcQpGains> {
+        let w: &[u32; QP_GAIN_WORDS] = words.try_into().ok()?;
+        let n_u = w[0] as usize;
+        if !(1..=QP_N_MAX).contains(&n_u) {
+            return None;
+        }
+        let mut f = w[1..].iter().map(|&b| f32::from_bits(b));
+        let mut next = || f.next().unwrap_or(0.0);
+        let zero = MpcReduced {
+            k_sp: [[0.0; 2]; 2],
+            k_x: [[0.0; 4]; 2],
+            k_v: [[0.0; 4]; 2],
+        };
+        let mut g = MpcQpGains {
+            n_u,
+            moves: [zero; QP_N_MAX],
+            hessian: [[[0.0; QP_N_MAX]; QP_N_MAX]; 2],
+        };
+        for m in g.moves.iter_mut() {
+            m.k_sp.iter_mut().flatten().for_each(|v| *v = next());
+            m.k_x.iter_mut().flatten().for_each(|v| *v = next());
+            m.k_v.iter_mut().flatten().for_each(|v| *v = next());
+        }
+        g.hessian
+            .iter_mut()
+            .flatten()
+            .flatten()
+            .for_each(|v| *v = next());
+        Some(g)
+    }
+}
+
 /// What the last period's solve did, per axis, for the studies; with the unconstrained
 /// optimum and u(k−1), [`axis_problem`] rebuilds the problem solved.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
