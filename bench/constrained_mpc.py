@@ -1,7 +1,10 @@
 #!/usr/bin/env python3
 """Explicit MPC with projection (eq. 34-36) against the MPC with its limits on every move of
 the horizon, solved each period (a QP): Figure 5's scene on the calibrated rig, MPC1-3, the
-arm limit u_max at the paper's 20 deg and tighter. Prints a Markdown table.
+arm limit u_max at the paper's 20 deg and tighter. Prints a Markdown table: ISE, settling and
+overshoot per axis, the MPC cost the run achieved, J = sum over periods and axes of
+psi (y_sp - y)^2 + lambda du^2 (y the true position in m, du the commanded move in rad, the
+preset's psi and lambda), and the share of periods with an arm at its limit.
 
     cargo build --release -p ballplate
     python3 bench/constrained_mpc.py [--seed 0]
@@ -13,10 +16,13 @@ presets fly it, the QP law with `--set controller.solver=qp`.
 from __future__ import annotations
 
 import argparse
+import csv
 import json
+import math
 import os
 import pathlib
 import subprocess
+import tempfile
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 SCENE = "scenes/paper/fig05_mpc3.toml"
@@ -36,6 +42,23 @@ def run(cmd: list[str]) -> dict:
     return json.loads(out.stdout)
 
 
+def achieved(csv_path: pathlib.Path, psi: list[float], lam: list[float], u_max_deg: float) -> tuple[float, float]:
+    """The run's realised MPC cost J and the share of periods with an arm at +-u_max."""
+    with open(csv_path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    cost, at_limit = 0.0, 0
+    prev = [0.0, 0.0]
+    for r in rows:
+        u = [float(r["u1_cmd_deg"]), float(r["u2_cmd_deg"])]
+        for a, (sp, y) in enumerate((("x_sp_mm", "x_true_mm"), ("y_sp_mm", "y_true_mm"))):
+            e = (float(r[sp]) - float(r[y])) * 1e-3
+            du = math.radians(u[a] - prev[a])
+            cost += psi[a] * e * e + lam[a] * du * du
+        at_limit += any(abs(v) >= u_max_deg - 1e-6 for v in u)
+        prev = u
+    return cost, at_limit / max(len(rows), 1)
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seed", type=int, default=0)
@@ -45,14 +68,20 @@ def main() -> None:
     if not os.access(cli, os.X_OK):
         raise SystemExit(f"{cli}: not built (see the command in this script's docstring)")
     print("| preset | u_max ° | ISE x / y, explicit | ISE x / y, QP | settling s x / y, explicit | "
-          "settling s x / y, QP | overshoot % x / y, explicit | overshoot % x / y, QP |")
-    print("|---|---|---|---|---|---|---|---|")
+          "settling s x / y, QP | overshoot % x / y, explicit | overshoot % x / y, QP | "
+          "J achieved, explicit | J achieved, QP | periods at a limit, explicit | QP |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    out = pathlib.Path(tempfile.mkdtemp(prefix="ballplate-qp-study-"))
     for preset in ("mpc1", "mpc2", "mpc3"):
+        d = run([str(cli), "design", preset, "--json"])
+        psi, lam = d["psi"], d["lambda"]
         for u_max in (20, 10, 5, 3):
             common = [SCENE, "--plant", PLANT, "--seed", str(args.seed), "--json",
                       "--set", f"controller.preset={preset}", "--set", f"constraints.u_max_deg={u_max}"]
-            ex = run([str(cli), "run", *common])
-            qp = run([str(cli), "run", *common, "--set", "controller.solver=qp"])
+            ex_csv, qp_csv = out / f"{preset}_{u_max}_ex.csv", out / f"{preset}_{u_max}_qp.csv"
+            ex = run([str(cli), "run", *common, "--csv", str(ex_csv)])
+            qp = run([str(cli), "run", *common, "--set", "controller.solver=qp", "--csv", str(qp_csv)])
+            (jx, lx), (jq, lq) = (achieved(c, psi, lam, u_max) for c in (ex_csv, qp_csv))
 
             def pair(d: dict, key: str) -> str:
                 v = d[key]
@@ -63,6 +92,7 @@ def main() -> None:
                 return f"{v['x']:.1f} / {v['y']:.1f}"
 
             cells = [pair(d, k) for k in ("ise", "settling_s", "overshoot_pct") for d in (ex, qp)]
+            cells += [f"{jx:.4f}", f"{jq:.4f}", f"{100 * lx:.1f} %", f"{100 * lq:.1f} %"]
             print(f"| {preset} | {u_max} | " + " | ".join(cells) + " |")
 
 
