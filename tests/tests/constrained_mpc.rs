@@ -128,58 +128,53 @@ fn with_one_move_the_law_is_the_projection() {
 }
 
 #[test]
-fn every_qp_met_in_the_nine_scenes_ends_at_its_optimum() {
-    // The problems the loop itself poses: the nine paper scenes' set-points, plants and
-    // faults, MPC3 and MPC1 under tight limits (±5°, 1° per period), each QP rebuilt from the
-    // law's report and checked against the optimality conditions.
-    let scenes = [
-        "fig03_mpc1",
-        "fig04_mpc2",
-        "fig05_mpc3",
-        "fig07_pi",
-        "fig08_pd",
-        "fig09_pid",
-        "fig10_lqr1",
-        "fig11_lqr2",
-        "fig12_lqr3",
-    ];
+fn every_qp_the_loop_poses_ends_at_its_optimum() {
+    // The problems the loop itself poses: Figure 5's set-points on the calibrated rig (the
+    // paper's nine scenes differ only in their preset), panel-noise seeds 0-5, MPC3 and MPC1,
+    // under ±5° with 1° per period and under ±3° with 0.5°; each QP rebuilt from the law's
+    // report and checked against the optimality conditions.
     let mut checked = 0;
     let mut with_du_bound = 0;
-    for name in scenes {
+    for seed in 0..6 {
         for preset in ["mpc3", "mpc1"] {
-            let preset_set = format!("controller.preset={preset}");
-            let s = scene_of(
-                name,
-                &[
-                    &preset_set,
-                    "constraints.u_max_deg=5",
-                    "constraints.du_max_deg=1",
-                ],
-            );
-            let constraints = loop_settings(&s).unwrap().constraints;
-            let p = Preset::from_name(preset).unwrap();
-            let gains = constrained_mpc(&design(p, &design_options(&s)).unwrap()).unwrap();
-            let mut lp = qp_loop(&s);
-            let mut failures = Vec::new();
-            run(&s, &mut lp, |lp| {
-                let r = lp.law().last_report();
-                for a in 0..2 {
-                    if !r.solved[a] {
-                        continue;
+            for (u_max, du_max) in [("5", "1"), ("3", "0.5")] {
+                let sets = [
+                    format!("controller.preset={preset}"),
+                    format!("seed={seed}"),
+                    format!("constraints.u_max_deg={u_max}"),
+                    format!("constraints.du_max_deg={du_max}"),
+                ];
+                let sets: Vec<&str> = sets.iter().map(String::as_str).collect();
+                let s = scene(&sets);
+                let constraints = loop_settings(&s).unwrap().constraints;
+                let p = Preset::from_name(preset).unwrap();
+                let gains = constrained_mpc(&design(p, &design_options(&s)).unwrap()).unwrap();
+                let mut lp = qp_loop(&s);
+                let mut failures = Vec::new();
+                run(&s, &mut lp, |lp| {
+                    let r = lp.law().last_report();
+                    for a in 0..2 {
+                        if !r.solved[a] {
+                            continue;
+                        }
+                        let z0 = r.unconstrained[a];
+                        let qp = axis_problem(&gains, &z0, r.u_prev[a], &constraints, a);
+                        let sol = solve(&qp, &z0, 1e-6, 40);
+                        let v = kkt::kkt_violation(&qp, &z0, &sol);
+                        if sol.status != QpStatus::Optimal || v > 1.0 {
+                            failures.push(format!("{:?}, KKT {v:.2}", sol.status));
+                        }
+                        checked += 1;
+                        // Rows alternate Δu_j, u_j: an even row's multiplier is a Δu limit's.
+                        with_du_bound += usize::from(sol.y.iter().step_by(2).any(|y| *y != 0.0));
                     }
-                    let z0 = r.unconstrained[a];
-                    let qp = axis_problem(&gains, &z0, r.u_prev[a], &constraints, a);
-                    let sol = solve(&qp, &z0, 1e-6, 40);
-                    let v = kkt::kkt_violation(&qp, &z0, &sol);
-                    if sol.status != QpStatus::Optimal || v > 1.0 {
-                        failures.push(format!("{:?}, KKT {v:.2}", sol.status));
-                    }
-                    checked += 1;
-                    with_du_bound += usize::from(sol.y.iter().step_by(2).any(|y| *y != 0.0));
-                }
-                false
-            });
-            assert!(failures.is_empty(), "{name} {preset}: {failures:?}");
+                    false
+                });
+                assert!(
+                    failures.is_empty(),
+                    "seed {seed} {preset} ±{u_max}°: {failures:?}"
+                );
+            }
         }
     }
     assert!(checked > 1000, "only {checked} QPs were met");
