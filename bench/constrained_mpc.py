@@ -7,7 +7,7 @@ psi (y_sp - y)^2 + lambda du^2 (y the true position in m, du the commanded move 
 preset's psi and lambda), and the share of periods with an arm at its limit.
 
     cargo build --release -p ballplate
-    python3 bench/constrained_mpc.py [--seed 0]
+    python3 bench/constrained_mpc.py [--seed 0] [--scene FILE] [--u-max 20 10 5 3]
 
 Both run through `ballplate run` on the same scene, plant and seed: the explicit law as the
 presets fly it, the QP law with `--set controller.solver=qp`.
@@ -62,6 +62,8 @@ def achieved(csv_path: pathlib.Path, psi: list[float], lam: list[float], u_max_d
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--scene", default=SCENE)
+    p.add_argument("--u-max", type=float, nargs="+", default=[20, 10, 5, 3], help="arm limits, deg")
     args = p.parse_args()
     release = target_dir() / "release"
     cli = release / "ballplate"
@@ -75,8 +77,8 @@ def main() -> None:
     for preset in ("mpc1", "mpc2", "mpc3"):
         d = run([str(cli), "design", preset, "--json"])
         psi, lam = d["psi"], d["lambda"]
-        for u_max in (20, 10, 5, 3):
-            common = [SCENE, "--plant", PLANT, "--seed", str(args.seed), "--json",
+        for u_max in args.u_max:
+            common = [args.scene, "--plant", PLANT, "--seed", str(args.seed), "--json",
                       "--set", f"controller.preset={preset}", "--set", f"constraints.u_max_deg={u_max}"]
             ex_csv, qp_csv = out / f"{preset}_{u_max}_ex.csv", out / f"{preset}_{u_max}_qp.csv"
             ex = run([str(cli), "run", *common, "--csv", str(ex_csv)])
@@ -93,7 +95,7 @@ def main() -> None:
 
             cells = [pair(d, k) for k in ("ise", "settling_s", "overshoot_pct") for d in (ex, qp)]
             cells += [f"{jx:.4f}", f"{jq:.4f}", f"{100 * lx:.1f} %", f"{100 * lq:.1f} %"]
-            print(f"| {preset} | {u_max} | " + " | ".join(cells) + " |")
+            print(f"| {preset} | {u_max:g} | " + " | ".join(cells) + " |")
 
 
 if __name__ == "__main__":
