@@ -154,9 +154,10 @@ fn dot(a: &[f32; QP_N_MAX], b: &[f32; QP_N_MAX], n: usize) -> f32 {
     s
 }
 
-/// √(a² + b²) without overflow for the sizes met here.
+/// √(a² + b²): the rotations' entries are far from f32's overflow (a QP of moves in radians
+/// and a Hessian of tens), so the plain form serves, at a fraction of `hypotf`'s cost.
 fn hypot(a: f32, b: f32) -> f32 {
-    libm::hypotf(a, b)
+    libm::sqrtf(a * a + b * b)
 }
 
 /// The problem's unconstrained optimum −H⁻¹ g, or `None` when H is not positive definite.
