@@ -2,7 +2,7 @@
 //! says what differs. Unknown keys are rejected, and every error names the file, the line or
 //! key, and what was expected.
 
-use crate::check::{finite, positive};
+use crate::check::{finite, one_of, positive};
 use crate::faults::FaultSpec;
 use crate::faults::spec::Fault;
 use crate::metrics::MetricSettings;
@@ -482,14 +482,11 @@ impl Scene {
         if self.filters.samples_per_period == Some(0) {
             return Err("filters.samples_per_period must be at least 1".into());
         }
-        match self.filters.averaging.as_str() {
-            "mean" | "median" => {}
-            other => {
-                return Err(format!(
-                    "filters.averaging must be \"mean\" or \"median\", got \"{other}\""
-                ));
-            }
-        }
+        one_of(
+            Some(&self.filters.averaging),
+            "filters.averaging",
+            ["mean", "median"],
+        )?;
         positive(self.filters.jump_threshold_mm, "filters.jump_threshold_mm")?;
         if let Some(s) = self.kalman.sigma_accel {
             positive(s, "kalman.sigma_accel")?;
@@ -575,38 +572,18 @@ impl Scene {
                 c.preset
             ));
         }
-        if let Some(law) = c
-            .law
-            .as_deref()
-            .filter(|l| !["reduced", "literal"].contains(l))
-        {
-            return Err(format!(
-                "controller.law must be \"reduced\" or \"literal\", got \"{law}\""
-            ));
-        }
-        if let Some(s) = c
-            .solver
-            .as_deref()
-            .filter(|s| !["explicit", "qp"].contains(s))
-        {
-            return Err(format!(
-                "controller.solver must be \"explicit\" or \"qp\", got \"{s}\""
-            ));
-        }
+        one_of(c.law.as_deref(), "controller.law", ["reduced", "literal"])?;
+        one_of(c.solver.as_deref(), "controller.solver", ["explicit", "qp"])?;
         if c.solver.as_deref() == Some("qp") && c.law.as_deref() == Some("literal") {
             return Err(
                 "controller.solver = \"qp\" solves the reduced law's problem: leave controller.law unset or \"reduced\"".into(),
             );
         }
-        if let Some(d) = c
-            .discretisation
-            .as_deref()
-            .filter(|d| !["zoh", "euler"].contains(d))
-        {
-            return Err(format!(
-                "controller.discretisation must be \"zoh\" or \"euler\", got \"{d}\""
-            ));
-        }
+        one_of(
+            c.discretisation.as_deref(),
+            "controller.discretisation",
+            ["zoh", "euler"],
+        )?;
         if let Some(ts) = c.ts_s {
             positive(ts, "controller.ts_s")?;
         }
