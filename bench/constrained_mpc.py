@@ -73,7 +73,12 @@ def main() -> None:
           "settling s x / y, QP | overshoot % x / y, explicit | overshoot % x / y, QP | "
           "J achieved, explicit | J achieved, QP | periods at a limit, explicit | QP |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
-    out = pathlib.Path(tempfile.mkdtemp(prefix="ballplate-qp-study-"))
+    with tempfile.TemporaryDirectory(prefix="ballplate-qp-study-") as tmp:
+        table(cli, args, pathlib.Path(tmp))
+
+
+def table(cli: pathlib.Path, args: argparse.Namespace, out: pathlib.Path) -> None:
+    """The table's rows, the runs' CSVs written under `out`."""
     for preset in ("mpc1", "mpc2", "mpc3"):
         d = run([str(cli), "design", preset, "--json"])
         psi, lam = d["psi"], d["lambda"]

@@ -15,6 +15,7 @@
 //! ```
 
 use ballplate_control::controllers::constrained_mpc::{ConstrainedMpc, MpcQpGains, axis_problem};
+use ballplate_control::projection::project_onto_constraints;
 use ballplate_control::qp::{QP_N_MAX, Qp, solve};
 use ballplate_control::{Constraints, ControlLoop};
 use ballplate_design::{Preset, constrained_mpc, design};
@@ -36,10 +37,12 @@ fn objective(qp: &Qp, z0: &[f32; QP_N_MAX], z: &[f32]) -> f64 {
     j
 }
 
-/// Eq. 36's first move: Δu*'s first move clipped to the Δu limits, then the input to u's.
+/// Eq. 36's first move on axis `a`, by the loop's own projection.
 fn projected_first(z0: &[f32; QP_N_MAX], u_prev: f32, c: &Constraints, a: usize) -> f32 {
-    let du = z0[0].clamp(c.du_min[a], c.du_max[a]);
-    (u_prev + du).clamp(c.u_min[a], c.u_max[a]) - u_prev
+    let (mut du, mut up) = ([0.0f32; 2], [0.0f32; 2]);
+    du[a] = z0[0];
+    up[a] = u_prev;
+    project_onto_constraints(du, up, c)[a] - u_prev
 }
 
 #[derive(Default)]
