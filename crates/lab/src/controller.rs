@@ -1,7 +1,7 @@
 //! From a scene's `[controller]`, `[filters]`, `[kalman]`, `[constraints]` and `[pwm]` tables
 //! to the `ballplate-control` loop configuration, through the offline design. The design
-//! model is built from the scene's own linkage geometry, so a scene that changes the arms
-//! changes the gains as it would in the lab.
+//! model is the scene's `[model]` (the paper's nominal one by default), not its plant: as in
+//! the lab, gains designed once run on whatever rig is built (`crate::design_model`).
 
 use crate::backend::Backend;
 use crate::pil::PilLoop;
@@ -12,14 +12,14 @@ use ballplate_control::{
     LoopSettings, PwmScaling, TickOutput,
 };
 use ballplate_design::{
-    DesignError, DesignOptions, Discretisation, Geometry, KalmanNoise, MpcForm, Overrides,
+    DesignError, DesignOptions, Discretisation, KalmanNoise, MpcForm, Overrides,
     PidAxisSettings, Preset, constrained_mpc, design, supervision_for,
 };
 
 /// What the runner needs to close the loop.
 #[derive(Clone, Debug)]
 pub struct ScenePlan {
-    /// The preset's loop, its gains designed for the scene's plant model.
+    /// The preset's loop, its gains designed on the scene's `[model]`.
     pub loop_config: LoopConfig,
     /// The open-loop input schedule, for an open-loop controller.
     pub open_loop: Option<OpenLoopSchedule>,
@@ -53,7 +53,6 @@ impl OpenLoopSchedule {
 /// The design options a scene asks for.
 pub fn design_options(scene: &Scene) -> DesignOptions {
     let c = &scene.controller;
-    let l = &scene.plant.linkage;
     let defaults = DesignOptions::default();
     let mut kalman = KalmanNoise::DEFAULT;
     if let Some(s) = scene.kalman.sigma_accel {
@@ -72,12 +71,7 @@ pub fn design_options(scene: &Scene) -> DesignOptions {
         .du_max_deg
         .map_or(f32::INFINITY, |d| d.to_radians() as f32);
     DesignOptions {
-        geometry: Geometry {
-            d: l.arm_m,
-            l_x: l.rod_x_m,
-            l_y: l.rod_y_m,
-            ..defaults.geometry
-        },
+        geometry: scene.model.geometry(),
         discretisation: match c.discretisation.as_deref() {
             Some("euler") => Discretisation::Euler,
             _ => Discretisation::Zoh,
@@ -178,7 +172,7 @@ pub fn plan(scene: &Scene) -> Result<ScenePlan, String> {
         // The input gain B grows with arm/rod (eq. 9-14): an arm of almost no length leaves the
         // plate all but uncontrollable, and so can the poles asked for.
         DesignError::Placement { .. } => format!(
-            "plant.linkage.arm_m, plant.linkage.rod_x_m, plant.linkage.rod_y_m, controller.poles: {e}"
+            "model.arm_m, model.rod_x_m, model.rod_y_m, controller.poles: {e}"
         ),
         _ => format!("controller: {e}"),
     })?;

@@ -9,6 +9,7 @@
 pub mod backend;
 pub mod check;
 pub mod controller;
+pub mod design_model;
 pub mod error;
 pub mod fault_outcome;
 pub mod fault_table;

@@ -3,6 +3,7 @@
 //! key, and what was expected.
 
 use crate::check::{finite, one_of, positive};
+use crate::design_model::DesignModel;
 use crate::faults::FaultSpec;
 use crate::faults::spec::Fault;
 use crate::metrics::MetricSettings;
@@ -37,6 +38,11 @@ pub struct Scene {
     pub seed: u64,
     /// The controller that runs (the paper's presets, §3 and §5).
     pub controller: ControllerSpec,
+    /// The model the controller is designed on (eq. 9-14). Default: the paper's nominal model
+    /// of §2, whatever the plant; a plant that differs from it runs the same gains (a model
+    /// mismatch).
+    #[serde(default)]
+    pub model: DesignModel,
     /// The set-point trajectory. Default: six steps held 10 s each (the paper does not print
     /// its schedule; see `crates/lab/src/schedule.rs`).
     #[serde(default)]
@@ -458,6 +464,7 @@ impl Scene {
         }
         self.setpoints.validate()?;
         self.plant.validate().map_err(|e| e.to_string())?;
+        self.model.validate()?;
         for (i, v) in self.initial.ball_mm.iter().enumerate() {
             finite(*v, &format!("initial.ball_mm[{i}]"))?;
         }

@@ -10,8 +10,9 @@
 //!
 //! What the model does with that, one sample per physics step:
 //! - the touch point is the ball's contact point: its centre projected onto the plate, in the
-//!   plate frame; counts = position/size · 2^bits + 2^bits/2, plus Gaussian noise, rounded and
-//!   clamped to 0 … 2^bits − 1;
+//!   plate frame; counts = reading/size · 2^bits + 2^bits/2, plus Gaussian noise, rounded and
+//!   clamped to 0 … 2^bits − 1, where the reading is the position with the panel's scale and
+//!   linearity error (both 0 by default: the firmware's counts-to-metres conversion is exact);
 //! - in flight (no contact in Rapier) or below the touch threshold force: no touch, the
 //!   reading is 0 or NaN (both occur, §4.1), chosen per draw;
 //! - in a marginal band above the threshold, a high contact resistance lets the floating film
@@ -71,15 +72,28 @@ impl Panel {
         }
     }
 
+    /// Where the panel reads a plate-frame position [m] on `axis`: (1 + s) x plus the bow
+    /// e · size · (ξ³ − ξ) / (2 / 3√3), ξ = x / (size / 2), whose largest magnitude on the
+    /// panel is |e| · size (at ξ = ±1/√3) and which is 0 at the centre and at both edges.
+    pub fn reading_of(&self, axis: usize, x: f64) -> f64 {
+        // 2 / (3√3): the largest |ξ³ − ξ| on [−1, 1].
+        const BOW_PEAK: f64 = 0.384_900_179_459_750_5;
+        let size = self.size[axis];
+        let xi = x / (0.5 * size);
+        let bow = self.params.linearity_error.of(axis) * size * (xi * xi * xi - xi) / BOW_PEAK;
+        x * (1.0 + self.params.scale_error.of(axis)) + bow
+    }
+
     /// Counts for a plate-frame position, without noise (not rounded).
     pub fn counts_of(&self, position: [f64; 2]) -> [f64; 2] {
         [
-            position[0] / self.size[0] * self.full + 0.5 * self.full,
-            position[1] / self.size[1] * self.full + 0.5 * self.full,
+            self.reading_of(0, position[0]) / self.size[0] * self.full + 0.5 * self.full,
+            self.reading_of(1, position[1]) / self.size[1] * self.full + 0.5 * self.full,
         ]
     }
 
-    /// Plate-frame position [m] of a count pair (inverse of [`Panel::counts_of`]).
+    /// Plate-frame position [m] the firmware takes a count pair for: the nominal conversion,
+    /// the inverse of [`Panel::counts_of`] when the panel has no scale or linearity error.
     pub fn position_of(&self, counts: [f64; 2]) -> [f64; 2] {
         [
             (counts[0] - 0.5 * self.full) / self.full * self.size[0],

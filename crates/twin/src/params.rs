@@ -161,7 +161,8 @@ impl Default for PlateParams {
     }
 }
 
-/// The linkage of eq. 11-12: servo arm d, rods attached at L_x, L_y from the cross joint.
+/// The linkage of eq. 11-12 as built: servo arm d, rods attached at L_x, L_y from the cross
+/// joint. What the plate does; a scene's controller is designed on its `[model]`, not on these.
 #[derive(Clone, Debug, PartialEq, Deserialize, Serialize, JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct LinkageParams {
@@ -231,6 +232,13 @@ pub struct ServoParams {
     /// the horn (`ballplate calibrate` fits it).
     #[schemars(extend("x-unit" = "°", "minimum" = 0, "maximum" = 10))]
     pub backlash_deg: PerAxis,
+    /// Dead time between a pulse's arrival and the servo acting on it [s], beside the lag: a
+    /// digital servo measures the pulse at its falling edge and acts at its own processor's next
+    /// cycle; the gear train and the motor's electrical time add to it. Default 0. At most
+    /// 0.05: a servo acting more than two and a half 50 Hz frames after its pulse would be
+    /// seen to lag by eye.
+    #[schemars(extend("x-unit" = "s", "minimum" = 0, "maximum" = 0.05))]
+    pub dead_time_s: PerAxis,
 }
 
 impl Default for ServoParams {
@@ -244,6 +252,7 @@ impl Default for ServoParams {
             deadband_us: PerAxis::both(5.0),
             lag_s: PerAxis::both(0.0),
             backlash_deg: PerAxis::both(0.0),
+            dead_time_s: PerAxis::both(0.0),
         }
     }
 }
@@ -330,6 +339,18 @@ pub struct PanelParams {
     /// reports both (§4.1) without a ratio.
     #[schemars(extend("x-unit" = "1", "minimum" = 0, "maximum" = 1))]
     pub nan_fraction: f64,
+    /// Scale error of the panel's reading per axis [x, y]: the counts grow by (1 + s) times
+    /// what the firmware's counts-to-metres conversion assumes (films whose resistance is not
+    /// uniform, electrodes set in from the edges, a calibration off). Default 0. At most ±0.2:
+    /// a calibration of counts to millimetres that is off by a fifth would be seen by eye.
+    #[schemars(extend("x-unit" = "1", "minimum" = -0.2, "maximum" = 0.2))]
+    pub scale_error: PerAxis,
+    /// Nonlinearity of the panel's reading per axis [x, y]: the largest deviation of the
+    /// reading from a straight line, as a fraction of the panel's size along the axis, shaped
+    /// as an odd cubic bow that vanishes at the centre and at the edges. Default 0. At most
+    /// 0.05: 4-wire resistive panels are specified to about 1.5 % linearity.
+    #[schemars(extend("x-unit" = "1", "minimum" = -0.05, "maximum" = 0.05))]
+    pub linearity_error: PerAxis,
 }
 
 impl Default for PanelParams {
@@ -346,6 +367,8 @@ impl Default for PanelParams {
             dropout_per_speed: 0.2,
             displaced_per_speed: 0.1,
             nan_fraction: 0.5,
+            scale_error: PerAxis::both(0.0),
+            linearity_error: PerAxis::both(0.0),
         }
     }
 }
@@ -601,6 +624,10 @@ impl PlantParams {
                     s.lag_s.of(axis),
                 ));
             }
+            non_negative(&key("dead_time_s"), s.dead_time_s.of(axis))?;
+            if s.dead_time_s.of(axis) > 0.05 {
+                return Err(err(&key("dead_time_s"), "at most 0.05 s", s.dead_time_s.of(axis)));
+            }
             non_negative(&key("backlash_deg"), s.backlash_deg.of(axis))?;
             if s.backlash_deg.of(axis) > 10.0 {
                 return Err(err(
@@ -648,6 +675,19 @@ impl PlantParams {
         non_negative("panel.dropout_per_speed", a.dropout_per_speed)?;
         non_negative("panel.displaced_per_speed", a.displaced_per_speed)?;
         probability("panel.nan_fraction", a.nan_fraction)?;
+        for axis in 0..2 {
+            let (scale, bow) = (a.scale_error.of(axis), a.linearity_error.of(axis));
+            if !(scale.is_finite() && scale.abs() <= 0.2) {
+                return Err(err(&format!("panel.scale_error[{axis}]"), "within ±0.2", scale));
+            }
+            if !(bow.is_finite() && bow.abs() <= 0.05) {
+                return Err(err(
+                    &format!("panel.linearity_error[{axis}]"),
+                    "within ±0.05",
+                    bow,
+                ));
+            }
+        }
 
         let h = &self.physics;
         positive("physics.dt_s", h.dt_s)?;

@@ -10,8 +10,12 @@
 //! hangs on: the arm stays put until the gears have crossed the play, then follows them half
 //! the play behind (the classic backlash operator). A reversal therefore loses the whole play
 //! before the arm turns back.
+//!
+//! A dead time (0 by default) delays each pulse before the servo acts on it: the target a
+//! frame names becomes the servo's target that long after the frame arrived.
 
 use crate::params::ServoParams;
+use std::collections::VecDeque;
 
 /// A servo's health: the paper's servo is [`ServoCondition::HEALTHY`]; fault studies degrade
 /// it for a while.
@@ -49,6 +53,9 @@ pub struct Servo {
     half_band_rad: f64,
     lag_s: f64,
     half_play_rad: f64,
+    dead_time_s: f64,
+    /// Targets received and not yet acted on, oldest first: (time left [s], target [rad]).
+    pending: VecDeque<(f64, f64)>,
     gear: f64,
     arm: f64,
     target: f64,
@@ -70,6 +77,8 @@ impl Servo {
             half_band_rad: 0.5 * params.deadband_us.of(axis) / us_per_rad,
             lag_s: params.lag_s.of(axis),
             half_play_rad: 0.5 * params.backlash_deg.of(axis).to_radians(),
+            dead_time_s: params.dead_time_s.of(axis),
+            pending: VecDeque::new(),
             gear: angle,
             arm: angle,
             target: angle,
@@ -95,7 +104,27 @@ impl Servo {
 
     /// A new pulse arrived with a PWM frame.
     pub fn command_pulse(&mut self, pulse_us: f64) {
-        self.target = self.angle_for_pulse(pulse_us);
+        let target = self.angle_for_pulse(pulse_us);
+        if self.dead_time_s > 0.0 {
+            self.pending.push_back((self.dead_time_s, target));
+        } else {
+            self.target = target;
+        }
+    }
+
+    /// Acts on the pulses whose dead time has run out by the start of this step (to within
+    /// half a step), then counts the step off the others.
+    fn take_due_targets(&mut self, dt: f64) {
+        while let Some(&(left, target)) = self.pending.front() {
+            if left > 0.5 * dt {
+                break;
+            }
+            self.target = target;
+            self.pending.pop_front();
+        }
+        for p in &mut self.pending {
+            p.0 -= dt;
+        }
     }
 
     /// Puts the arm at `angle_rad` at rest, with that angle as the target.
@@ -104,10 +133,12 @@ impl Servo {
         self.arm = self.gear;
         self.target = self.gear;
         self.speed = 0.0;
+        self.pending.clear();
     }
 
     /// Moves the arm for `dt` seconds.
     pub fn step(&mut self, dt: f64) {
+        self.take_due_targets(dt);
         let c = self.condition;
         let err = self.target - self.gear;
         let half_band = self.half_band_rad + 0.5 * c.extra_deadband_us.max(0.0) / self.us_per_rad;

@@ -254,3 +254,49 @@ fn panel_error_model_follows_the_normal_force_and_speed() {
         frac(displaced)
     );
 }
+
+/// The panel's scale and linearity error (`panel.scale_error`, `panel.linearity_error`): the
+/// counts of x are those of the reading (1 + s) x + e · size · (ξ³ − ξ) / (2 / 3√3),
+/// ξ = x / (size / 2); the bow is 0 at the centre and the edges and peaks at e · size at
+/// ξ = ±1/√3; with both 0 the counts are the nominal ones bit for bit.
+#[test]
+fn scale_and_linearity_error_move_the_reading_as_their_closed_form_says() {
+    let mut p = PlantParams::default();
+    let size = [p.plate.width_m, p.plate.height_m];
+    let nominal = Panel::new(&p.panel, size, 0);
+    p.panel.scale_error = ballplate_twin::PerAxis([0.05, -0.1]);
+    p.panel.linearity_error = ballplate_twin::PerAxis([0.015, 0.0]);
+    let off = Panel::new(&p.panel, size, 0);
+    let half = [0.5 * size[0], 0.5 * size[1]];
+    let peak = half[0] / 3f64.sqrt();
+    let counts_per_m = [4096.0 / size[0], 4096.0 / size[1]];
+    let cases = [
+        // (x, reading x): centre, edge, the bow's peak on either side.
+        (0.0, 0.0),
+        (half[0], 1.05 * half[0]),
+        (-half[0], -1.05 * half[0]),
+        (peak, 1.05 * peak - 0.015 * size[0]),
+        (-peak, -1.05 * peak + 0.015 * size[0]),
+    ];
+    for (x, reading) in cases {
+        let got = off.counts_of([x, 0.04])[0] - nominal.counts_of([0.0, 0.0])[0];
+        let want = reading * counts_per_m[0];
+        assert!((got - want).abs() < 1e-9, "x {x}: {got} counts, want {want}");
+    }
+    let y = 0.04;
+    let got = off.counts_of([0.0, y])[1] - nominal.counts_of([0.0, 0.0])[1];
+    assert!((got - 0.9 * y * counts_per_m[1]).abs() < 1e-9);
+    // The bow's peak is the largest deviation from the straight line (1 + s) x.
+    let worst = (0..=1000)
+        .map(|i| -half[0] + size[0] * f64::from(i) / 1000.0)
+        .map(|x| (off.reading_of(0, x) - 1.05 * x).abs())
+        .fold(0.0, f64::max);
+    assert!(worst <= 0.015 * size[0] * (1.0 + 1e-12) && worst > 0.0149 * size[0], "{worst}");
+    for x in [-0.1, -0.013, 0.0, 0.0721, 0.16] {
+        let a = nominal.counts_of([x, -x]);
+        let b = Panel::new(&PlantParams::default().panel, size, 0).counts_of([x, -x]);
+        assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits));
+        let plain = [x / size[0] * 4096.0 + 2048.0, -x / size[1] * 4096.0 + 2048.0];
+        assert_eq!(a.map(f64::to_bits), plain.map(f64::to_bits));
+    }
+}
