@@ -12,8 +12,8 @@ use ballplate_control::{
     LoopSettings, PwmScaling, TickOutput,
 };
 use ballplate_design::{
-    DesignError, DesignOptions, Discretisation, KalmanNoise, MpcForm, Overrides,
-    PidAxisSettings, Preset, constrained_mpc, design, supervision_for,
+    DesignError, DesignOptions, Discretisation, KalmanNoise, MpcForm, Overrides, PidAxisSettings,
+    Preset, constrained_mpc, design, supervision_for,
 };
 
 /// What the runner needs to close the loop.
@@ -171,9 +171,9 @@ pub fn plan(scene: &Scene) -> Result<ScenePlan, String> {
         }
         // The input gain B grows with arm/rod (eq. 9-14): an arm of almost no length leaves the
         // plate all but uncontrollable, and so can the poles asked for.
-        DesignError::Placement { .. } => format!(
-            "model.arm_m, model.rod_x_m, model.rod_y_m, controller.poles: {e}"
-        ),
+        DesignError::Placement { .. } => {
+            format!("model.arm_m, model.rod_x_m, model.rod_y_m, controller.poles: {e}")
+        }
         _ => format!("controller: {e}"),
     })?;
     let mut loop_config = d.to_loop_config();

@@ -66,7 +66,10 @@ impl DesignModel {
         within(self.rod_x_m, "model.rod_x_m", 0.0, 2.0)?;
         within(self.rod_y_m, "model.rod_y_m", 0.0, 2.0)?;
         within(self.gravity_m_s2, "model.gravity_m_s2", 0.1, 100.0)?;
-        for (key, rod) in [("model.rod_x_m", self.rod_x_m), ("model.rod_y_m", self.rod_y_m)] {
+        for (key, rod) in [
+            ("model.rod_x_m", self.rod_x_m),
+            ("model.rod_y_m", self.rod_y_m),
+        ] {
             if self.arm_m >= rod {
                 return Err(format!(
                     "model.arm_m must be less than {key} ({rod}), got {}",

@@ -54,7 +54,11 @@ fn a_plant_linkage_other_than_the_model_keeps_the_nominal_gains_and_tilts_the_pl
         .map(|r| ((ratio * r.u_actual[0].sin()).asin() - r.plate_tilt[0]).abs())
         .fold(0.0, f64::max);
     assert!(worst < 1e-12, "plate tilt off eq. 11 by {worst} rad");
-    let moved = b.trace.iter().filter(|r| r.u_actual[0].abs() > 0.01).count();
+    let moved = b
+        .trace
+        .iter()
+        .filter(|r| r.u_actual[0].abs() > 0.01)
+        .count();
     assert!(moved > 100, "the x arm hardly moved ({moved} rows)");
 }
 
@@ -73,7 +77,11 @@ fn a_panel_that_reads_10_percent_long_keeps_the_gains_and_holds_the_ball_short_o
     // set-point: the ball rests at x_sp / (1 + s). Over the last 2 s of the first 10 s hold the
     // ball has settled (to a tenth of the 9 % offset), and the reading is (1 + s) times the
     // truth (to 0.05 mm: the panel's noise averaged over the window).
-    let hold: Vec<_> = r.trace.iter().filter(|row| (8.0..10.0).contains(&row.t)).collect();
+    let hold: Vec<_> = r
+        .trace
+        .iter()
+        .filter(|row| (8.0..10.0).contains(&row.t))
+        .collect();
     for axis in 0..2 {
         let sp = hold[0].setpoint[axis];
         assert!(sp.abs() > 0.005, "first set-point too small on axis {axis}");

@@ -626,7 +626,11 @@ impl PlantParams {
             }
             non_negative(&key("dead_time_s"), s.dead_time_s.of(axis))?;
             if s.dead_time_s.of(axis) > 0.05 {
-                return Err(err(&key("dead_time_s"), "at most 0.05 s", s.dead_time_s.of(axis)));
+                return Err(err(
+                    &key("dead_time_s"),
+                    "at most 0.05 s",
+                    s.dead_time_s.of(axis),
+                ));
             }
             non_negative(&key("backlash_deg"), s.backlash_deg.of(axis))?;
             if s.backlash_deg.of(axis) > 10.0 {
@@ -678,7 +682,11 @@ impl PlantParams {
         for axis in 0..2 {
             let (scale, bow) = (a.scale_error.of(axis), a.linearity_error.of(axis));
             if !(scale.is_finite() && scale.abs() <= 0.2) {
-                return Err(err(&format!("panel.scale_error[{axis}]"), "within ±0.2", scale));
+                return Err(err(
+                    &format!("panel.scale_error[{axis}]"),
+                    "within ±0.2",
+                    scale,
+                ));
             }
             if !(bow.is_finite() && bow.abs() <= 0.05) {
                 return Err(err(

@@ -281,7 +281,10 @@ fn scale_and_linearity_error_move_the_reading_as_their_closed_form_says() {
     for (x, reading) in cases {
         let got = off.counts_of([x, 0.04])[0] - nominal.counts_of([0.0, 0.0])[0];
         let want = reading * counts_per_m[0];
-        assert!((got - want).abs() < 1e-9, "x {x}: {got} counts, want {want}");
+        assert!(
+            (got - want).abs() < 1e-9,
+            "x {x}: {got} counts, want {want}"
+        );
     }
     let y = 0.04;
     let got = off.counts_of([0.0, y])[1] - nominal.counts_of([0.0, 0.0])[1];
@@ -291,12 +294,18 @@ fn scale_and_linearity_error_move_the_reading_as_their_closed_form_says() {
         .map(|i| -half[0] + size[0] * f64::from(i) / 1000.0)
         .map(|x| (off.reading_of(0, x) - 1.05 * x).abs())
         .fold(0.0, f64::max);
-    assert!(worst <= 0.015 * size[0] * (1.0 + 1e-12) && worst > 0.0149 * size[0], "{worst}");
+    assert!(
+        worst <= 0.015 * size[0] * (1.0 + 1e-12) && worst > 0.0149 * size[0],
+        "{worst}"
+    );
     for x in [-0.1, -0.013, 0.0, 0.0721, 0.16] {
         let a = nominal.counts_of([x, -x]);
         let b = Panel::new(&PlantParams::default().panel, size, 0).counts_of([x, -x]);
         assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits));
-        let plain = [x / size[0] * 4096.0 + 2048.0, -x / size[1] * 4096.0 + 2048.0];
+        let plain = [
+            x / size[0] * 4096.0 + 2048.0,
+            -x / size[1] * 4096.0 + 2048.0,
+        ];
         assert_eq!(a.map(f64::to_bits), plain.map(f64::to_bits));
     }
 }

@@ -234,16 +234,31 @@ fn servo_settings_may_differ_between_the_axes() {
 fn servo_dead_time_shifts_the_arm_path_by_the_dead_time() {
     let mut p = PlantParams::default();
     p.servo.lag_s = PerAxis::both(0.03);
-    let prompt = drive(&mut Plant::new(&p, [0.0, 0.0], 1).unwrap(), [1250, 1150], 300);
+    let prompt = drive(
+        &mut Plant::new(&p, [0.0, 0.0], 1).unwrap(),
+        [1250, 1150],
+        300,
+    );
     p.servo.dead_time_s = PerAxis([0.03, 0.0]);
-    let late = drive(&mut Plant::new(&p, [0.0, 0.0], 1).unwrap(), [1250, 1150], 300);
+    let late = drive(
+        &mut Plant::new(&p, [0.0, 0.0], 1).unwrap(),
+        [1250, 1150],
+        300,
+    );
     let first_move = |path: &[Truth]| path.iter().position(|t| t.servo_angle[0] != 0.0).unwrap();
     assert_eq!(first_move(&late), first_move(&prompt) + 30);
     for k in 0..270 {
-        assert_eq!(late[k + 30].servo_angle[0], prompt[k].servo_angle[0], "step {k}");
+        assert_eq!(
+            late[k + 30].servo_angle[0],
+            prompt[k].servo_angle[0],
+            "step {k}"
+        );
     }
     // The y servo has no dead time: its path is the prompt one.
     for k in 0..300 {
-        assert_eq!(late[k].servo_angle[1], prompt[k].servo_angle[1], "y, step {k}");
+        assert_eq!(
+            late[k].servo_angle[1], prompt[k].servo_angle[1],
+            "y, step {k}"
+        );
     }
 }
