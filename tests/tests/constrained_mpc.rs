@@ -4,6 +4,8 @@
 
 #[path = "../../crates/control/tests/common/kkt.rs"]
 mod kkt;
+#[path = "../../crates/control/tests/common/reference.rs"]
+mod reference;
 
 use ballplate_control::controllers::constrained_mpc::{ConstrainedMpc, axis_problem};
 use ballplate_control::qp::{QpStatus, solve};
@@ -132,9 +134,10 @@ fn every_qp_the_loop_poses_ends_at_its_optimum() {
     // The problems the loop itself poses: Figure 5's set-points on the calibrated rig (the
     // paper's nine scenes differ only in their preset), panel-noise seeds 0-5, MPC3 and MPC1,
     // under ±5° with 1° per period and under ±3° with 0.5°; each QP rebuilt from the law's
-    // report and checked against the optimality conditions.
+    // report, checked against the optimality conditions and matched with Clarabel's optimum.
     let mut checked = 0;
     let mut with_du_bound = 0;
+    let mut worst = 0.0f64;
     for seed in 0..6 {
         for preset in ["mpc3", "mpc1"] {
             for (u_max, du_max) in [("5", "1"), ("3", "0.5")] {
@@ -164,6 +167,16 @@ fn every_qp_the_loop_poses_ends_at_its_optimum() {
                         if sol.status != QpStatus::Optimal || v > 1.0 {
                             failures.push(format!("{:?}, KKT {v:.2}", sol.status));
                         }
+                        match reference::reference_optimum(&qp) {
+                            Some(z_ref) => {
+                                let d = reference::disagreement(&sol.z, &z_ref);
+                                worst = worst.max(d);
+                                if d > 1.0 {
+                                    failures.push(format!("{d:.2}x the tolerance from Clarabel"));
+                                }
+                            }
+                            None => failures.push("Clarabel does not solve it".into()),
+                        }
                         checked += 1;
                         // Rows alternate Δu_j, u_j: an even row's multiplier is a Δu limit's.
                         with_du_bound += usize::from(sol.y.iter().step_by(2).any(|y| *y != 0.0));
@@ -177,6 +190,7 @@ fn every_qp_the_loop_poses_ends_at_its_optimum() {
             }
         }
     }
+    eprintln!("{checked} loop QPs: worst disagreement with Clarabel {worst:.3e} of the tolerance");
     assert!(checked > 1000, "only {checked} QPs were met");
     assert!(
         with_du_bound > 100,

@@ -2,7 +2,8 @@
 //! convex QP, checked in f64 on its f32 answer: a point that is feasible, stationary
 //! (H z + g = Σ yᵢ aᵢ), with every multiplier of the right sign and zero where its row is slack,
 //! is the unique optimum (KKT conditions are sufficient for a convex problem and H > 0 makes
-//! the optimum unique). On 1 000 problems of the paper's MPC size and 1 000 general ones.
+//! the optimum unique). On 1 000 problems of the paper's MPC size and 1 000 general ones, each
+//! also solved by Clarabel in f64 (`common/reference.rs`), which the answer must match.
 //!
 //! Tolerances: f32 carries 6e-8 relative; the Hessians here have condition numbers up to
 //! 1e3 and the solver makes at most a few dozen rotations, so the residuals are held to 2e-4
@@ -15,9 +16,12 @@
 
 #[path = "common/kkt.rs"]
 mod kkt;
+#[path = "common/reference.rs"]
+mod reference;
 
 use ballplate_control::qp::*;
 use kkt::kkt_violation;
+use reference::{disagreement, reference_optimum};
 
 /// A deterministic generator (xorshift64*), so every run meets the same problems.
 struct Rng(u64);
@@ -132,6 +136,7 @@ fn the_paper_sized_problems_end_at_their_optimum() {
     let mut rng = Rng(0x5EED_0001);
     let mut most_steps = 0;
     let mut constrained = 0;
+    let mut worst = 0.0f64;
     for case in 0..1000 {
         let n = [1, 2, 3, 5, 5, 5][case % 6];
         let qp = mpc_problem(&mut rng, n, 2.0);
@@ -143,9 +148,11 @@ fn the_paper_sized_problems_end_at_their_optimum() {
             v <= 1.0,
             "case {case}: KKT violated {v:.2}× the tolerance: {s:?}"
         );
+        worst = worst.max(checked_against_clarabel(case, &qp, &s));
         most_steps = most_steps.max(s.steps);
         constrained += usize::from(s.steps > 0);
     }
+    eprintln!("paper-sized: worst disagreement with Clarabel {worst:.3e} of the tolerance");
     // The set must exercise the active set, not only the unconstrained path.
     assert!(
         constrained > 500,
@@ -160,6 +167,7 @@ fn the_paper_sized_problems_end_at_their_optimum() {
 #[test]
 fn general_problems_end_at_their_optimum() {
     let mut rng = Rng(0x5EED_0002);
+    let mut worst = 0.0f64;
     for case in 0..1000 {
         let qp = general_problem(&mut rng);
         let z0 = unconstrained_optimum(&qp).expect("H is positive definite");
@@ -170,7 +178,20 @@ fn general_problems_end_at_their_optimum() {
             v <= 1.0,
             "case {case}: KKT violated {v:.2}× the tolerance: {s:?}"
         );
+        worst = worst.max(checked_against_clarabel(case, &qp, &s));
     }
+    eprintln!("general: worst disagreement with Clarabel {worst:.3e} of the tolerance");
+}
+
+/// How far the answer lies from Clarabel's optimum, relative to the tolerance; fails past 1.
+fn checked_against_clarabel(case: usize, qp: &Qp, s: &QpSolution) -> f64 {
+    let z_ref = reference_optimum(qp).expect("Clarabel solves a feasible strictly convex QP");
+    let d = disagreement(&s.z, &z_ref);
+    assert!(
+        d <= 1.0,
+        "case {case}: {d:.2}× the tolerance from Clarabel's {z_ref:?}: {s:?}"
+    );
+    d
 }
 
 fn objective(qp: &Qp, z: &[f32]) -> f64 {
