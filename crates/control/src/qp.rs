@@ -223,6 +223,10 @@ fn inverse_factor(qp: &Qp) -> Option<[[f32; QP_N_MAX]; QP_N_MAX]> {
 /// [`unconstrained_optimum`]), changing the active set at most `max_steps` times. A side is
 /// broken when its slack is below −`tolerance`. When `z0` breaks no side it is returned as it
 /// is, bit for bit, with no step made.
+///
+/// Never inlined: every image then runs the one body whose pieces `tick_bench_qp_worst`
+/// measures for the bound on its cost (and it is the faster layout on the M4).
+#[inline(never)]
 pub fn solve(qp: &Qp, z0: &[f32; QP_N_MAX], tolerance: f32, max_steps: u32) -> QpSolution {
     let mut out = QpSolution {
         status: QpStatus::BadProblem,

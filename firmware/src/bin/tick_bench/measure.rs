@@ -22,6 +22,13 @@ const CALIBRATION_LOOPS: u32 = 1_000_000;
 /// Starts the counters, prints the calibration and the table's header; returns SysTick ticks
 /// per instruction.
 pub fn start() -> f32 {
+    let per_insn = start_clock();
+    hprintln!("controller        insns/tick mean        max  DWT cycles max  output digest");
+    per_insn
+}
+
+/// Starts the counters and prints the calibration; returns SysTick ticks per instruction.
+pub fn start_clock() -> f32 {
     let mut cp = cortex_m::Peripherals::take().unwrap();
     cp.DCB.enable_trace();
     cp.DWT.enable_cycle_counter();
@@ -34,7 +41,6 @@ pub fn start() -> f32 {
         "calibration: {} SysTick ticks per 1000 instructions",
         (per_insn * 1000.0) as u32
     );
-    hprintln!("controller        insns/tick mean        max  DWT cycles max  output digest");
     per_insn
 }
 
@@ -81,13 +87,13 @@ pub fn bench_loop<L: ControlLaw>(
 }
 
 /// FNV-1a over 32-bit words: a digest of all outputs of one run, to compare two builds.
-struct Fnv1a(u64);
+pub struct Fnv1a(pub u64);
 
 impl Fnv1a {
-    fn new() -> Self {
+    pub fn new() -> Self {
         Self(0xcbf2_9ce4_8422_2325)
     }
-    fn word(&mut self, w: u32) {
+    pub fn word(&mut self, w: u32) {
         for b in w.to_le_bytes() {
             self.0 = (self.0 ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3);
         }
@@ -115,7 +121,7 @@ fn systick_per_instruction() -> f32 {
 /// A ball sliding back and forth (triangle waves, 4 s and 6 s per sweep, ±40 mm and ±30 mm)
 /// read 50 times a period, with every 9th sample a dropout and every 23rd a false far reading,
 /// so the no-touch hold and the jump rejection both run.
-fn synthetic_samples(config: &LoopConfig, k: u32, out: &mut [[f32; 2]]) {
+pub fn synthetic_samples(config: &LoopConfig, k: u32, out: &mut [[f32; 2]]) {
     let cal = &config.calibration;
     let n = out.len() as u32;
     for (i, s) in out.iter_mut().enumerate() {
