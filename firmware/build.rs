@@ -6,11 +6,12 @@
 //!   environment variable `BALLPLATE_FLOWN` (`pid`, `lqr2`, `mpc1`, …, as `ballplate design`
 //!   takes them);
 //! - `$OUT_DIR/bench_*.rs`: the tick bench's other controllers (LQR2, PID and MPC3 with the
-//!   literal law of eq. 34), and MPC3's constrained form (`bench_mpc3_qp.rs`, the QP law's
-//!   gains beside MPC3's tables).
+//!   literal law of eq. 34), MPC3's constrained form (`bench_mpc3_qp.rs`, the QP law's
+//!   gains beside MPC3's tables) and its lag-aware form (`bench_mpc3_lag.rs`).
 
 use ballplate_design::{
     Design, DesignOptions, MpcForm, Preset, constrained_mpc, design, emit_qp_gains, emit_rust,
+    lag_aware_mpc,
 };
 use std::env;
 use std::fs;
@@ -52,6 +53,16 @@ fn main() {
     let path = out.join("bench_mpc3_qp.rs");
     fs::write(&path, emit_rust(&mpc3) + &emit_qp_gains(&qp))
         .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    // The calibrated rig's servo lag (scenes/calibrated/paper_rig.toml); the tick's cost does
+    // not depend on the values. Debug prints f32 so that it reads back bit for bit.
+    let lag =
+        lag_aware_mpc(&mpc3, [0.0693, 0.08]).unwrap_or_else(|e| panic!("lag-aware MPC3: {e}"));
+    let path = out.join("bench_mpc3_lag.rs");
+    fs::write(
+        &path,
+        format!("pub const LAG_GAINS: LagAwareMpcGains = {lag:?};\n"),
+    )
+    .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
 }
 
 fn generate(preset: Preset, mpc_form: MpcForm) -> Design {

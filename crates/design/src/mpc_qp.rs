@@ -9,7 +9,7 @@ use nalgebra::DMatrix;
 
 use crate::error::{DesignError, Result};
 use crate::mpc::{MpcMatrices, MpcReducedGains};
-use crate::presets::{ControllerDesign, Design};
+use crate::presets::Design;
 
 /// Off-axis Hessian entries up to this fraction of its largest count as zero: the axes are
 /// apart when the model is (the paper's), and rounding leaves nothing larger.
@@ -81,14 +81,7 @@ pub fn qp_gains(m: &MpcMatrices) -> Result<MpcQpGains> {
 
 /// The constrained MPC of an MPC preset's design: the same model, horizons and weights.
 pub fn constrained_mpc(design: &Design) -> Result<MpcQpGains> {
-    let ControllerDesign::Mpc {
-        n, nu, psi, lambda, ..
-    } = &design.controller
-    else {
-        return Err(DesignError::DimensionMismatch {
-            what: format!("{} is not an MPC preset", design.name()),
-        });
-    };
-    let m = crate::mpc::mpc(&design.model, *n, *nu, psi, lambda)?;
+    let (n, nu, psi, lambda) = design.mpc_settings()?;
+    let m = crate::mpc::mpc(&design.model, n, nu, &psi, &lambda)?;
     qp_gains(&m)
 }

@@ -512,6 +512,18 @@ pub fn design_named(name: &str, options: &DesignOptions) -> Result<Design> {
 }
 
 impl Design {
+    /// An MPC preset's horizons N, N_u and weights ψ, λ per axis; an error for another preset.
+    pub fn mpc_settings(&self) -> Result<(usize, usize, [f64; 2], [f64; 2])> {
+        match &self.controller {
+            ControllerDesign::Mpc {
+                n, nu, psi, lambda, ..
+            } => Ok((*n, *nu, *psi, *lambda)),
+            _ => Err(DesignError::DimensionMismatch {
+                what: format!("{} is not an MPC preset", self.name()),
+            }),
+        }
+    }
+
     pub fn name(&self) -> &'static str {
         self.preset.name()
     }

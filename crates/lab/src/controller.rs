@@ -7,13 +7,14 @@ use crate::backend::Backend;
 use crate::pil::PilLoop;
 use crate::scene::{OpenLoopStep, Scene};
 use ballplate_control::controllers::constrained_mpc::{ConstrainedMpc, MpcQpGains};
+use ballplate_control::controllers::lag_aware_mpc::{LagAwareMpc, LagAwareMpcGains};
 use ballplate_control::{
     Averaging, Constraints, ControlLoop, Controller, ControllerGains, FilterConfig, LoopConfig,
     LoopSettings, PwmScaling, TickOutput,
 };
 use ballplate_design::{
     DesignError, DesignOptions, Discretisation, KalmanNoise, MpcForm, Overrides, PidAxisSettings,
-    Preset, constrained_mpc, design, supervision_for,
+    Preset, constrained_mpc, design, lag_aware_mpc, supervision_for,
 };
 
 /// What the runner needs to close the loop.
@@ -28,6 +29,9 @@ pub struct ScenePlan {
     /// The constrained MPC's gains, when the scene asks for the QP solver
     /// (`controller.solver = "qp"`): the loop then runs [`ConstrainedMpc`], not the preset.
     pub qp_gains: Option<MpcQpGains>,
+    /// The lag-aware MPC's gains, when the scene gives the lag its model includes
+    /// (`controller.lag_s`): the loop then runs [`LagAwareMpc`], not the preset.
+    pub lag_gains: Option<LagAwareMpcGains>,
 }
 
 /// Servo-arm angles of an open-loop experiment, held from each step's time on.
@@ -186,15 +190,23 @@ pub fn plan(scene: &Scene) -> Result<ScenePlan, String> {
     } else {
         None
     };
+    let lag_gains = match scene.controller.lag_s {
+        Some(lag) => Some(lag_aware_mpc(&d, lag).map_err(|e| format!("controller.lag_s: {e}"))?),
+        None => None,
+    };
+    let suffix = if qp {
+        "_qp"
+    } else if lag_gains.is_some() {
+        "_lag"
+    } else {
+        ""
+    };
     Ok(ScenePlan {
         loop_config,
         open_loop: open_loop.then(|| OpenLoopSchedule(scene.controller.schedule.clone())),
-        controller_name: if qp {
-            format!("{}_qp", scene.controller.preset)
-        } else {
-            scene.controller.preset.clone()
-        },
+        controller_name: format!("{}{suffix}", scene.controller.preset),
         qp_gains,
+        lag_gains,
     })
 }
 
@@ -220,6 +232,8 @@ enum PresetBackend {
     Sil(Box<ControlLoop>),
     /// The constrained MPC (`controller.solver = "qp"`), on the host only.
     SilQp(Box<ControlLoop<ConstrainedMpc>>),
+    /// The lag-aware MPC (`controller.lag_s`), on the host only.
+    SilLag(Box<ControlLoop<LagAwareMpc>>),
     Pil(Box<PilLoop>),
 }
 
@@ -229,18 +243,28 @@ impl PresetController {
         let plan = plan(scene)?;
         let config = plan.loop_config;
         Ok(PresetController {
-            backend: match (backend, plan.qp_gains) {
-                (Backend::Sil, None) => PresetBackend::Sil(Box::new(ControlLoop::new(config))),
-                (Backend::Sil, Some(g)) => PresetBackend::SilQp(Box::new(ControlLoop::with_law(
-                    config.settings(),
-                    ConstrainedMpc::new(g),
-                ))),
-                (Backend::Pil { .. }, Some(_)) => {
+            backend: match (backend, plan.qp_gains, plan.lag_gains) {
+                (Backend::Sil, None, None) => {
+                    PresetBackend::Sil(Box::new(ControlLoop::new(config)))
+                }
+                (Backend::Sil, Some(g), _) => PresetBackend::SilQp(Box::new(
+                    ControlLoop::with_law(config.settings(), ConstrainedMpc::new(g)),
+                )),
+                (Backend::Sil, None, Some(g)) => PresetBackend::SilLag(Box::new(
+                    ControlLoop::with_law(config.settings(), LagAwareMpc::new(g)),
+                )),
+                (Backend::Pil { .. }, Some(_), _) => {
                     return Err(
                         "controller.solver = \"qp\" is not flown in the PIL image: run it without --pil".into(),
                     );
                 }
-                (Backend::Pil { elf }, None) => {
+                (Backend::Pil { .. }, None, Some(_)) => {
+                    return Err(
+                        "controller.lag_s is not flown in the PIL image: run it without --pil"
+                            .into(),
+                    );
+                }
+                (Backend::Pil { elf }, None, None) => {
                     PresetBackend::Pil(Box::new(PilLoop::start(elf, &config)?))
                 }
             },
@@ -267,6 +291,7 @@ impl Controller for PresetController {
             }
             // An MPC: no open-loop schedule.
             PresetBackend::SilQp(c) => c.tick(raw, setpoint),
+            PresetBackend::SilLag(c) => c.tick(raw, setpoint),
             PresetBackend::Pil(p) => {
                 if let Some(u) = manual {
                     p.set_manual_input(u);
@@ -280,13 +305,14 @@ impl Controller for PresetController {
         match &mut self.backend {
             PresetBackend::Sil(c) => Controller::reset(c.as_mut()),
             PresetBackend::SilQp(c) => Controller::reset(c.as_mut()),
+            PresetBackend::SilLag(c) => Controller::reset(c.as_mut()),
             PresetBackend::Pil(p) => p.reset(),
         }
     }
 
     fn failure(&self) -> Option<&str> {
         match &self.backend {
-            PresetBackend::Sil(_) | PresetBackend::SilQp(_) => None,
+            PresetBackend::Sil(_) | PresetBackend::SilQp(_) | PresetBackend::SilLag(_) => None,
             PresetBackend::Pil(p) => p.failure(),
         }
     }

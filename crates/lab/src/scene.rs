@@ -125,6 +125,14 @@ pub struct ControllerSpec {
     /// law's wherever that meets every limit; software in the loop only).
     #[schemars(extend("enum" = ["explicit", "qp"]))]
     pub solver: Option<String>,
+    /// The servo lag [x, y] the MPC's model includes [s]: set, the preset's horizons and
+    /// weights are designed on each axis's model augmented with the arm's first-order response
+    /// (state [x, ẋ, ϕ]), with a Kalman filter of its own on it (the lag-aware MPC, named
+    /// `<preset>_lag` in runs; `ballplate_control::controllers::lag_aware_mpc`). Unset: the
+    /// paper's model, which takes the commanded angle as the arm's. From 0.001 to 1 s; MPC
+    /// presets only, with the explicit solver and the reduced law; software in the loop only.
+    #[schemars(extend("x-unit" = "s", "minimum" = 0.001, "maximum" = 1))]
+    pub lag_s: Option<[f64; 2]>,
     /// Design model: `zoh` (default: the exact zero-order hold the paper's gains come from) or
     /// `euler` (the form eq. 21 prints).
     #[schemars(extend("enum" = ["zoh", "euler"]))]
@@ -581,6 +589,24 @@ impl Scene {
         }
         one_of(c.law.as_deref(), "controller.law", ["reduced", "literal"])?;
         one_of(c.solver.as_deref(), "controller.solver", ["explicit", "qp"])?;
+        if let Some(lag) = c.lag_s {
+            for (axis, tau) in lag.iter().enumerate() {
+                if !(tau.is_finite() && (0.001..=1.0).contains(tau)) {
+                    return Err(format!(
+                        "controller.lag_s[{axis}] must be between 0.001 and 1 s, got {tau}"
+                    ));
+                }
+            }
+            if c.solver.as_deref() == Some("qp") {
+                return Err(
+                    "controller.lag_s and controller.solver = \"qp\" are two laws: choose one"
+                        .into(),
+                );
+            }
+            if c.law.as_deref() == Some("literal") {
+                return Err("controller.lag_s designs the reduced law: leave controller.law unset or \"reduced\"".into());
+            }
+        }
         if c.solver.as_deref() == Some("qp") && c.law.as_deref() == Some("literal") {
             return Err(
                 "controller.solver = \"qp\" solves the reduced law's problem: leave controller.law unset or \"reduced\"".into(),
@@ -606,6 +632,7 @@ impl Scene {
                 ("lambda", c.lambda.is_some(), mpc),
                 ("psi", c.psi.is_some(), mpc),
                 ("solver", c.solver.is_some(), mpc),
+                ("lag_s", c.lag_s.is_some(), mpc),
                 ("q", c.q.is_some(), lqr),
                 ("r", c.r.is_some(), lqr),
                 ("poles", c.poles.is_some(), preset == Preset::Lqr1),

@@ -1,7 +1,8 @@
 //! The constrained MPC's tick on the M4 (`ControlLoop<ConstrainedMpc>`: the MPC3 design with
 //! its limits on every move of the horizon, a QP per axis when the unconstrained optimum
 //! breaks one), beside the explicit law in the same loop, at the paper's limits and at tight
-//! ones (±5°, 1° per period) where the QP is solved in most periods of the set-point swings.
+//! ones (±5°, 1° per period) where the QP is solved in most periods of the set-point swings;
+//! and the lag-aware MPC (its model with the servo's lag, a Kalman filter of its own).
 //! A separate image, so that it changes nothing of how the flown tick is inlined.
 #![no_std]
 #![no_main]
@@ -13,7 +14,13 @@ mod mpc3_qp {
     include!(concat!(env!("OUT_DIR"), "/bench_mpc3_qp.rs"));
 }
 
+mod mpc3_lag {
+    use ballplate_control::controllers::lag_aware_mpc::{LagAwareMpcGains, LagAxisGains};
+    include!(concat!(env!("OUT_DIR"), "/bench_mpc3_lag.rs"));
+}
+
 use ballplate_control::controllers::constrained_mpc::ConstrainedMpc;
+use ballplate_control::controllers::lag_aware_mpc::LagAwareMpc;
 use ballplate_control::controllers::mpc::ExplicitMpc;
 use ballplate_control::{Constraints, ControlLoop, LoopConfig, MpcLaw};
 use ballplate_firmware::gains;
@@ -42,6 +49,7 @@ fn main() -> ! {
     for (variant, config) in [("qp-20", &paper), ("qp-5", &tight)] {
         qp(variant, config, per_insn);
     }
+    lag("lag-20", &paper, per_insn);
     debug::exit(debug::EXIT_SUCCESS);
     loop {
         cortex_m::asm::wfi();
@@ -58,5 +66,11 @@ fn explicit(variant: &str, config: &LoopConfig, per_insn: f32) {
 #[inline(never)]
 fn qp(variant: &str, config: &LoopConfig, per_insn: f32) {
     let lp = ControlLoop::with_law(config.settings(), ConstrainedMpc::new(mpc3_qp::QP_GAINS));
+    measure::bench_loop(mpc3_qp::PRESET, variant, config, lp, per_insn);
+}
+
+#[inline(never)]
+fn lag(variant: &str, config: &LoopConfig, per_insn: f32) {
+    let lp = ControlLoop::with_law(config.settings(), LagAwareMpc::new(mpc3_lag::LAG_GAINS));
     measure::bench_loop(mpc3_qp::PRESET, variant, config, lp, per_insn);
 }

@@ -4,6 +4,7 @@
 //! [`preset::PresetLaw`] chooses among them from a configuration's gains.
 
 pub mod constrained_mpc;
+pub mod lag_aware_mpc;
 pub mod mpc;
 pub mod open_loop;
 pub mod pid;

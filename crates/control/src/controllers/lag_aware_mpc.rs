@@ -1,0 +1,153 @@
+//! An MPC whose model knows the servo's lag: the paper's explicit law (eq. 34, reduced form)
+//! designed on each axis's model augmented with the arm's first-order response, with a
+//! Kalman filter of its own on that model.
+//!
+//! The paper's model (eq. 19) takes the commanded arm angle as the angle the plate has; the
+//! calibrated rig's servos reach it with a time constant of 70-80 ms, longer than the 50 ms
+//! period. Per axis the augmented state is [x, ẋ, ϕ] (position, speed, the arm's actual
+//! angle), with ẍ = C ϕ (eq. 13-14) and ϕ̇ = (u − ϕ) / τ, discretised with a zero-order hold.
+//! The law runs eq. 28-29's disturbance model on it: ν(k) = x̂(k) − x⁻(k), the Kalman
+//! correction, and d(k) = y(k) − C x̂(k), held while a period has no measurement. The arm's
+//! angle is never measured: the filter predicts it from the commands and corrects it only
+//! through what the position does.
+//!
+//! The axes are apart (the paper's model, weights and Kalman gain are per axis), so the law is
+//! two three-state laws. `no_std`, no allocation, no panic.
+
+use crate::law::{Action, ControlLaw, LawInputs};
+
+/// One axis's model and gains.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LagAxisGains {
+    /// A of the augmented model x(k+1) = A x(k) + B u(k), state [x, ẋ, ϕ].
+    pub a: [[f32; 3]; 3],
+    /// B of the augmented model.
+    pub b: [f32; 3],
+    /// The steady-state Kalman gain L of x̂ = x⁻ + L (y − x⁻₀) (the position is measured).
+    pub l: [f32; 3],
+    /// K_sp of the reduced law (eq. 34 with the set-point held over the horizon).
+    pub k_sp: f32,
+    /// K_x of the reduced law.
+    pub k_x: [f32; 3],
+    /// K_v of the reduced law, on B u(k−1) + ν(k).
+    pub k_v: [f32; 3],
+}
+
+/// Both axes' gains ([x, y]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LagAwareMpcGains {
+    /// Per axis.
+    pub axes: [LagAxisGains; 2],
+}
+
+/// One axis's filter state.
+#[derive(Clone, Copy, Debug, Default)]
+struct AxisState {
+    /// x̂ = [x, ẋ, ϕ], `None` until the axis's first measurement.
+    x: Option<[f32; 3]>,
+    /// The last output disturbance d, held while a period has no measurement.
+    d: f32,
+}
+
+/// The lag-aware MPC law.
+#[derive(Clone, Copy, Debug)]
+pub struct LagAwareMpc {
+    gains: LagAwareMpcGains,
+    axes: [AxisState; 2],
+}
+
+impl LagAwareMpc {
+    /// The law of `gains`, nothing seen yet.
+    pub fn new(gains: LagAwareMpcGains) -> LagAwareMpc {
+        LagAwareMpc {
+            gains,
+            axes: [AxisState::default(); 2],
+        }
+    }
+
+    /// The filter's estimate [x, ẋ, ϕ] of `axis`, once it has started.
+    pub fn estimate(&self, axis: usize) -> Option<[f32; 3]> {
+        self.axes[axis.min(1)].x
+    }
+}
+
+fn dot(a: &[f32; 3], b: &[f32; 3]) -> f32 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// One axis's period: the Kalman step on the augmented model, eq. 28-29, then the move.
+/// `None` until the axis has been measured once.
+fn axis_move(
+    g: &LagAxisGains,
+    s: &mut AxisState,
+    y: Option<f32>,
+    u_prev: f32,
+    sp: f32,
+) -> Option<f32> {
+    let b_u = [g.b[0] * u_prev, g.b[1] * u_prev, g.b[2] * u_prev];
+    let (x, nu) = match (s.x, y) {
+        (Some(x_prev), y) => {
+            // x⁻ = A x̂(k−1) + B u(k−1), then the correction where the panel read the ball.
+            let prior = [
+                dot(&g.a[0], &x_prev) + b_u[0],
+                dot(&g.a[1], &x_prev) + b_u[1],
+                dot(&g.a[2], &x_prev) + b_u[2],
+            ];
+            let innovation = y.map_or(0.0, |y| y - prior[0]);
+            let nu = [
+                g.l[0] * innovation,
+                g.l[1] * innovation,
+                g.l[2] * innovation,
+            ];
+            ([prior[0] + nu[0], prior[1] + nu[1], prior[2] + nu[2]], nu)
+        }
+        // The first reading: the ball at rest where it is read, the arm where it was sent.
+        (None, Some(y)) => ([y, 0.0, u_prev], [0.0; 3]),
+        (None, None) => return None,
+    };
+    if let Some(y) = y {
+        s.d = y - x[0];
+    }
+    s.x = Some(x);
+    let w = [b_u[0] + nu[0], b_u[1] + nu[1], b_u[2] + nu[2]];
+    Some(g.k_sp * (sp - s.d) - dot(&g.k_x, &x) - dot(&g.k_v, &w))
+}
+
+impl ControlLaw for LagAwareMpc {
+    fn control(&mut self, i: &LawInputs<'_>) -> Option<Action> {
+        // The loop's own estimate says whether the ball is seen at all; without it the loop
+        // levels the plate and this law starts again with it.
+        if i.estimate.is_none() {
+            self.reset();
+            return None;
+        }
+        let mut du = [None; 2];
+        for (a, d) in du.iter_mut().enumerate() {
+            let g = &self.gains.axes[a];
+            *d = axis_move(
+                g,
+                &mut self.axes[a],
+                i.measured[a],
+                i.u_prev[a],
+                i.setpoint[a],
+            );
+        }
+        // An axis not read yet (or dead: the loop levels it) holds its angle; the other goes on.
+        match du {
+            [None, None] => None,
+            [x, y] => Some(Action::Move([x.unwrap_or(0.0), y.unwrap_or(0.0)])),
+        }
+    }
+
+    fn reset(&mut self) {
+        self.axes = [AxisState::default(); 2];
+    }
+
+    fn reset_axis(&mut self, axis: usize) {
+        self.axes[axis.min(1)] = AxisState::default();
+    }
+
+    fn is_decoupled(&self) -> bool {
+        true
+    }
+}
