@@ -238,6 +238,13 @@ pub struct FitParam {
 }
 
 impl FitParam {
+    /// The value a fraction `u` of the way from `min` to `max` (0 and 1 give the bounds
+    /// themselves: min + 1 · (max − min) can round one ulp past max, which the scene's own
+    /// bound check would then refuse).
+    pub fn at_fraction(&self, u: f64) -> f64 {
+        (self.min + u.clamp(0.0, 1.0) * self.range()).clamp(self.min, self.max)
+    }
+
     /// The width of the bounds.
     pub fn range(&self) -> f64 {
         self.max - self.min

@@ -197,10 +197,7 @@ pub fn intervals(
     tick: &super::Tick<'_>,
 ) -> Result<Assessment, String> {
     let k = seeds(cal);
-    let grid_value = |i: usize, g: usize| {
-        let f = &cal.fit[i];
-        f.min + f.range() * g as f64 / (GRID - 1) as f64
-    };
+    let grid_value = |i: usize, g: usize| cal.fit[i].at_fraction(g as f64 / (GRID - 1) as f64);
     let run = |x: &[f64]| -> Result<Sims, String> {
         tick()?;
         objective::simulate(cal, x, k)
@@ -418,6 +415,25 @@ fn accepted_span(values: &[f64], rise: &[f64], threshold: f64) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_profile_grid_stays_within_the_bounds() {
+        // 0 + 0.05 · 12/12 is 0.05000000000000001 in f64: one ulp past a bound the scene
+        // refuses (`plant.servo.dead_time_s` at most 0.05).
+        let f = crate::file::FitParam {
+            key: "plant.servo.dead_time_s".into(),
+            min: 0.0,
+            max: 0.05,
+            source: String::new(),
+        };
+        assert!(f.min + f.range() * 12.0 / 12.0 > f.max);
+        for g in 0..GRID {
+            let v = f.at_fraction(g as f64 / (GRID - 1) as f64);
+            assert!((f.min..=f.max).contains(&v), "grid point {g}: {v}");
+        }
+        assert_eq!(f.at_fraction(1.0), f.max);
+        assert_eq!(f.at_fraction(0.0), f.min);
+    }
 
     #[test]
     fn the_span_reaches_to_the_rejected_neighbours() {

@@ -46,7 +46,7 @@ impl Problem<'_> {
             .fit
             .iter()
             .zip(unit)
-            .map(|(f, u)| f.min + u.clamp(0.0, 1.0) * f.range())
+            .map(|(f, u)| f.at_fraction(*u))
             .collect()
     }
 
