@@ -15,6 +15,7 @@
 //! two three-state laws. `no_std`, no allocation, no panic.
 
 use crate::law::{Action, ControlLaw, LawInputs};
+use crate::linalg::{add, dot, mat_vec};
 
 /// One axis's model and gains.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -71,10 +72,6 @@ impl LagAwareMpc {
     }
 }
 
-fn dot(a: &[f32; 3], b: &[f32; 3]) -> f32 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
 /// One axis's period: the Kalman step on the augmented model, eq. 28-29, then the move.
 /// `None` until the axis has been measured once.
 fn axis_move(
@@ -84,24 +81,15 @@ fn axis_move(
     u_prev: f32,
     sp: f32,
 ) -> Option<f32> {
-    let b_u = [g.b[0] * u_prev, g.b[1] * u_prev, g.b[2] * u_prev];
+    let b_u = g.b.map(|b| b * u_prev);
     let (x, nu) = match (s.x, y) {
         (Some(x_prev), y) => {
             // x⁻ = A x̂(k−1) + B u(k−1), then the correction where the panel read the ball.
-            let prior = [
-                dot(&g.a[0], &x_prev) + b_u[0],
-                dot(&g.a[1], &x_prev) + b_u[1],
-                dot(&g.a[2], &x_prev) + b_u[2],
-            ];
+            let prior = add(&mat_vec(&g.a, &x_prev), &b_u);
             let innovation = y.map_or(0.0, |y| y - prior[0]);
-            let nu = [
-                g.l[0] * innovation,
-                g.l[1] * innovation,
-                g.l[2] * innovation,
-            ];
-            ([prior[0] + nu[0], prior[1] + nu[1], prior[2] + nu[2]], nu)
+            let nu = g.l.map(|l| l * innovation);
+            (add(&prior, &nu), nu)
         }
-        // The first reading: the ball at rest where it is read, the arm where it was sent.
         (None, Some(y)) => ([y, 0.0, u_prev], [0.0; 3]),
         (None, None) => return None,
     };
@@ -109,7 +97,7 @@ fn axis_move(
         s.d = y - x[0];
     }
     s.x = Some(x);
-    let w = [b_u[0] + nu[0], b_u[1] + nu[1], b_u[2] + nu[2]];
+    let w = add(&b_u, &nu);
     Some(g.k_sp * (sp - s.d) - dot(&g.k_x, &x) - dot(&g.k_v, &w))
 }
 
