@@ -8,5 +8,6 @@ pub mod lag_aware_mpc;
 pub mod mpc;
 pub mod open_loop;
 pub mod pid;
+pub mod policy;
 pub mod preset;
 pub mod state_feedback;
