@@ -5,9 +5,11 @@
 
 use crate::backend::Backend;
 use crate::pil::PilLoop;
+use crate::policy_file::{PolicyFile, load_policy};
 use crate::scene::{OpenLoopStep, Scene};
 use ballplate_control::controllers::constrained_mpc::{ConstrainedMpc, MpcQpGains};
 use ballplate_control::controllers::lag_aware_mpc::{LagAwareMpc, LagAwareMpcGains};
+use ballplate_control::controllers::policy::PolicyLaw;
 use ballplate_control::{
     Averaging, Constraints, ControlLoop, Controller, ControllerGains, FilterConfig, LoopConfig,
     LoopSettings, PwmScaling, TickOutput,
@@ -32,6 +34,9 @@ pub struct ScenePlan {
     /// The lag-aware MPC's gains, when the scene gives the lag its model includes
     /// (`controller.lag_s`): the loop then runs [`LagAwareMpc`], not the preset.
     pub lag_gains: Option<LagAwareMpcGains>,
+    /// The learned policy, when the scene names one (`controller.policy`): the loop then runs
+    /// [`PolicyLaw`], not the preset.
+    pub policy: Option<PolicyFile>,
 }
 
 /// Servo-arm angles of an open-loop experiment, held from each step's time on.
@@ -194,6 +199,13 @@ pub fn plan(scene: &Scene) -> Result<ScenePlan, String> {
         Some(lag) => Some(lag_aware_mpc(&d, lag).map_err(|e| format!("controller.lag_s: {e}"))?),
         None => None,
     };
+    let policy = match &scene.controller.policy {
+        Some(path) => Some(
+            load_policy(std::path::Path::new(path))
+                .map_err(|e| format!("controller.policy: {e}"))?,
+        ),
+        None => None,
+    };
     let suffix = if qp {
         "_qp"
     } else if lag_gains.is_some() {
@@ -201,12 +213,22 @@ pub fn plan(scene: &Scene) -> Result<ScenePlan, String> {
     } else {
         ""
     };
+    let controller_name = match &scene.controller.policy {
+        Some(path) => format!(
+            "policy_{}",
+            std::path::Path::new(path)
+                .file_stem()
+                .map_or_else(|| "file".into(), |s| s.to_string_lossy())
+        ),
+        None => format!("{}{suffix}", scene.controller.preset),
+    };
     Ok(ScenePlan {
         loop_config,
         open_loop: open_loop.then(|| OpenLoopSchedule(scene.controller.schedule.clone())),
-        controller_name: format!("{}{suffix}", scene.controller.preset),
+        controller_name,
         qp_gains,
         lag_gains,
+        policy,
     })
 }
 
@@ -234,6 +256,8 @@ enum PresetBackend {
     SilQp(Box<ControlLoop<ConstrainedMpc>>),
     /// The lag-aware MPC (`controller.lag_s`), on the host only.
     SilLag(Box<ControlLoop<LagAwareMpc>>),
+    /// A learned policy (`controller.policy`), on the host only.
+    SilPolicy(Box<ControlLoop<PolicyLaw>>),
     Pil(Box<PilLoop>),
 }
 
@@ -242,6 +266,23 @@ impl PresetController {
     pub fn start(scene: &Scene, backend: &Backend) -> Result<PresetController, String> {
         let plan = plan(scene)?;
         let config = plan.loop_config;
+        if let Some(policy) = plan.policy {
+            if let Backend::Pil { .. } = backend {
+                return Err(
+                    "controller.policy is not flown in the PIL image yet: run it without --pil"
+                        .into(),
+                );
+            }
+            return Ok(PresetController {
+                backend: PresetBackend::SilPolicy(Box::new(ControlLoop::with_law(
+                    config.settings(),
+                    PolicyLaw::new(*policy.net),
+                ))),
+                open_loop: None,
+                ts: f64::from(config.model.ts),
+                k: 0,
+            });
+        }
         Ok(PresetController {
             backend: match (backend, plan.qp_gains, plan.lag_gains) {
                 (Backend::Sil, None, None) => {
@@ -292,6 +333,7 @@ impl Controller for PresetController {
             // An MPC: no open-loop schedule.
             PresetBackend::SilQp(c) => c.tick(raw, setpoint),
             PresetBackend::SilLag(c) => c.tick(raw, setpoint),
+            PresetBackend::SilPolicy(c) => c.tick(raw, setpoint),
             PresetBackend::Pil(p) => {
                 if let Some(u) = manual {
                     p.set_manual_input(u);
@@ -306,13 +348,17 @@ impl Controller for PresetController {
             PresetBackend::Sil(c) => Controller::reset(c.as_mut()),
             PresetBackend::SilQp(c) => Controller::reset(c.as_mut()),
             PresetBackend::SilLag(c) => Controller::reset(c.as_mut()),
+            PresetBackend::SilPolicy(c) => Controller::reset(c.as_mut()),
             PresetBackend::Pil(p) => p.reset(),
         }
     }
 
     fn failure(&self) -> Option<&str> {
         match &self.backend {
-            PresetBackend::Sil(_) | PresetBackend::SilQp(_) | PresetBackend::SilLag(_) => None,
+            PresetBackend::Sil(_)
+            | PresetBackend::SilQp(_)
+            | PresetBackend::SilLag(_)
+            | PresetBackend::SilPolicy(_) => None,
             PresetBackend::Pil(p) => p.failure(),
         }
     }

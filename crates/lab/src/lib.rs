@@ -20,6 +20,8 @@ pub mod overrides;
 pub mod paper;
 pub mod parallel;
 pub mod pil;
+pub mod policy_env;
+pub mod policy_file;
 pub mod ranking;
 pub mod replay;
 pub mod rig_log;

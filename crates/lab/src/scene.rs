@@ -133,6 +133,12 @@ pub struct ControllerSpec {
     /// presets only, with the explicit solver and the reduced law; software in the loop only.
     #[schemars(extend("x-unit" = "s", "minimum" = 0.001, "maximum" = 1))]
     pub lag_s: Option<[f64; 2]>,
+    /// A learned policy file (JSON, `crates/lab/src/policy_file.rs`) to run as the law in the
+    /// preset's loop: the preset's filters, Kalman gain, limits and PWM stay, its law is
+    /// replaced by the policy's network (`ballplate_control::controllers::policy`). A relative
+    /// path is from the scene file's directory. Runs name the controller `policy_<file
+    /// stem>`. Not with `open_loop`, `solver` or `lag_s`; software in the loop only.
+    pub policy: Option<String>,
     /// Design model: `zoh` (default: the exact zero-order hold the paper's gains come from) or
     /// `euler` (the form eq. 21 prints).
     #[schemars(extend("enum" = ["zoh", "euler"]))]
@@ -208,6 +214,12 @@ pub struct InitialSpec {
     #[serde(default)]
     #[schemars(extend("x-unit" = "mm", "minimum" = 0, "maximum" = 500))]
     pub drop_mm: f64,
+    /// Velocity [x, y] of the ball at t = 0, rolling without slip on the level plate (a flick
+    /// of a finger; randomised starts of the learning environment). Not with `drop_mm`. At most
+    /// 2000 mm/s per axis. Default [0, 0]: at rest.
+    #[serde(default)]
+    #[schemars(extend("x-unit" = "mm/s"))]
+    pub velocity_mm_s: [f64; 2],
 }
 
 /// The §4.1 sample filters.
@@ -450,6 +462,16 @@ impl Scene {
                 .file_stem()
                 .map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned());
         }
+        // A policy file is found from the scene's own directory, wherever the run starts.
+        if let Some(policy) = &self.controller.policy {
+            let p = Path::new(policy);
+            if p.is_relative() {
+                let joined = path.parent().unwrap_or(Path::new("")).join(p);
+                // Absolute, so a scene finished again (after `--set`) does not join twice.
+                let full = std::path::absolute(&joined).unwrap_or(joined);
+                self.controller.policy = Some(full.to_string_lossy().into_owned());
+            }
+        }
         self.validate()
             .map_err(|m| SceneError(format!("{}: {m}", path.display())))
     }
@@ -487,6 +509,16 @@ impl Scene {
                     half[n], self.initial.ball_mm[n]
                 ));
             }
+        }
+        for (i, v) in self.initial.velocity_mm_s.iter().enumerate() {
+            if !(v.is_finite() && v.abs() <= 2000.0) {
+                return Err(format!(
+                    "initial.velocity_mm_s[{i}] must be a number within ±2000 mm/s, got {v}"
+                ));
+            }
+        }
+        if self.initial.drop_mm > 0.0 && self.initial.velocity_mm_s != [0.0; 2] {
+            return Err("initial.velocity_mm_s and initial.drop_mm: a dropped ball starts at rest; set one of them".into());
         }
         if !(self.initial.drop_mm.is_finite() && (0.0..=500.0).contains(&self.initial.drop_mm)) {
             return Err(format!(
@@ -589,6 +621,18 @@ impl Scene {
         }
         one_of(c.law.as_deref(), "controller.law", ["reduced", "literal"])?;
         one_of(c.solver.as_deref(), "controller.solver", ["explicit", "qp"])?;
+        if c.policy.is_some() {
+            let other = [
+                ("preset = \"open_loop\"", c.preset == "open_loop"),
+                ("solver", c.solver.is_some()),
+                ("lag_s", c.lag_s.is_some()),
+            ];
+            if let Some((key, _)) = other.iter().find(|(_, given)| *given) {
+                return Err(format!(
+                    "controller.policy replaces the preset's law: it does not go with controller.{key}"
+                ));
+            }
+        }
         if let Some(lag) = c.lag_s {
             for (axis, tau) in lag.iter().enumerate() {
                 if !(tau.is_finite() && (0.001..=1.0).contains(tau)) {

@@ -483,6 +483,10 @@ impl State {
         if scene.initial.drop_mm > 0.0 {
             plant.place_ball_above(start, scene.initial.drop_mm * 1e-3);
         }
+        let v = scene.initial.velocity_mm_s;
+        if v != [0.0; 2] {
+            plant.launch_ball([v[0] * 1e-3, v[1] * 1e-3]);
+        }
         let mut metric_filter = PanelFilter::new(*filters, calibration);
         // The first tick has no samples: what the filters make of none.
         let filtered = metric_filter.filter_period(&[]);
