@@ -11,6 +11,7 @@ mod args;
 mod env;
 mod law;
 mod lockstep;
+mod policy_env;
 mod run;
 mod studies;
 mod table;
@@ -39,5 +40,6 @@ fn _ballplate(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(env::native_steps, m)?)?;
     m.add_class::<env::EnvCore>()?;
     m.add_class::<env::VecCore>()?;
+    m.add_class::<policy_env::PolicyEnvCore>()?;
     Ok(())
 }

@@ -13,7 +13,9 @@ Everything here calls the library the ``ballplate`` command calls:
 * :class:`PresetController` — the firmware's control loop with a scene's preset.
 * ``gymnasium.make("ballplate/BallPlate-v0", scene=...)`` and
   ``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")`` once this package is
-  imported (see :mod:`ballplate.env` and :mod:`ballplate.vector`).
+  imported (see :mod:`ballplate.env` and :mod:`ballplate.vector`);
+  ``gymnasium.make("ballplate/BallPlate-v1", scene=...)``, the environment a policy is learned
+  on, one tick of the firmware's loop per step (:mod:`ballplate.env_v1`).
 
 Bad input (a scene, a ``set`` key) raises ``ValueError`` with the command line's one-line
 message; Ctrl-C during a run, replay, sweep or calibration raises ``KeyboardInterrupt`` and leaves no
@@ -50,6 +52,8 @@ __all__ = [
 ]
 
 ENV_ID = "ballplate/BallPlate-v0"
+#: The learning environment: one step is one tick of the loop with the policy as its law.
+ENV_V1_ID = "ballplate/BallPlate-v1"
 
 
 def _register() -> None:
@@ -63,6 +67,8 @@ def _register() -> None:
             entry_point="ballplate.env:BallPlateEnv",
             vector_entry_point="ballplate.vector:BallPlateVectorEnv",
         )
+    if ENV_V1_ID not in gymnasium.registry:
+        gymnasium.register(id=ENV_V1_ID, entry_point="ballplate.env_v1:BallPlateEnvV1")
 
 
 _register()
