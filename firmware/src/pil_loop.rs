@@ -1,6 +1,7 @@
 //! The processor-in-the-loop image's message loop, written once for every law the images fly
 //! (`src/bin/pil.rs`: the paper's presets; `src/bin/pil_lqi.rs`: the LQI of `crates/lqi`;
-//! `src/bin/pil_qp.rs`: the constrained MPC), each image one line ([`pil_image!`]). The
+//! `src/bin/pil_qp.rs`: the constrained MPC; `src/bin/pil_policy.rs`: a learned policy), each
+//! image one line ([`pil_image!`]). The
 //! loop around the law is the core's [`ControlLoop`], the very code the twin runs; what differs
 //! between images is only how a law is built from the link's messages ([`PilLaw`]).
 //!
@@ -28,6 +29,7 @@ use crate::pil_link::{Console, hex_line};
 use crate::telemetry_link::Usart1Registers;
 use ballplate_control::controllers::constrained_mpc::{ConstrainedMpc, MpcQpGains};
 use ballplate_control::controllers::open_loop::OpenLoop;
+use ballplate_control::controllers::policy::{Mlp, POLICY_WORDS_MAX, PolicyLaw};
 use ballplate_control::controllers::preset::PresetLaw;
 use ballplate_control::law::ControlLaw;
 use ballplate_control::telemetry::{FRAME_MAX, Record, encode_frame};
@@ -38,12 +40,13 @@ use ballplate_lqi::{LqiGains, LqiLaw};
 /// Most panel samples one `T` message may carry (the control crate averages up to 128).
 const SAMPLES_MAX: usize = ballplate_control::filters::SAMPLES_MAX;
 
-/// Words of the longest message: a configuration, or a period of the most samples.
-pub const WORDS_MAX: usize = if CONFIG_WORDS_MAX > 3 + 2 * SAMPLES_MAX {
-    CONFIG_WORDS_MAX
-} else {
-    3 + 2 * SAMPLES_MAX
-};
+/// Words of the longest message: a configuration, a policy's network, or a period of the
+/// most samples.
+pub const WORDS_MAX: usize = max(max(CONFIG_WORDS_MAX, POLICY_WORDS_MAX), 3 + 2 * SAMPLES_MAX);
+
+const fn max(a: usize, b: usize) -> usize {
+    if a > b { a } else { b }
+}
 
 /// How a flown law is built from the link's messages.
 pub trait PilLaw: ControlLaw + Sized {
@@ -126,6 +129,19 @@ impl PilLaw for ConstrainedMpc {
     fn from_message(command: u8, words: &[u32]) -> Option<Self> {
         match command {
             b'G' => MpcQpGains::from_words(words).map(ConstrainedMpc::new),
+            _ => None,
+        }
+    }
+}
+
+/// A learned policy: its network arrives as its f32 bits in `G` (`Mlp::to_words`), so the
+/// image flies the very weights the host's SIL run reads from the policy file.
+impl PilLaw for PolicyLaw {
+    const BUILT_BY_CONFIG: bool = false;
+
+    fn from_message(command: u8, words: &[u32]) -> Option<Self> {
+        match command {
+            b'G' => Mlp::from_words(words).map(PolicyLaw::new),
             _ => None,
         }
     }

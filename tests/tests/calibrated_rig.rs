@@ -95,14 +95,18 @@ fn check_report(name: &str) {
     );
 }
 
-/// Every paper scene and every fault scene carries the calibrated rig's plant, exactly.
+/// Every paper, fault and policy scene carries the calibrated rig's plant, exactly.
 #[test]
-fn every_paper_and_fault_scene_runs_on_the_calibrated_rig() {
+fn every_paper_fault_and_policy_scene_runs_on_the_calibrated_rig() {
     let plant = load_plant_file(&ballplate_tests::repo_path(
         "scenes/calibrated/paper_rig.toml",
     ))
     .unwrap();
-    for (folder, scenes) in [("scenes/paper", 10), ("scenes/faults", 33)] {
+    for (folder, scenes) in [
+        ("scenes/paper", 10),
+        ("scenes/faults", 33),
+        ("scenes/policies", 1),
+    ] {
         let mut n = 0;
         for entry in std::fs::read_dir(ballplate_tests::repo_path(folder)).unwrap() {
             let path = entry.unwrap().path();

@@ -36,4 +36,4 @@ pub use controller::Controller;
 pub use controllers::preset::PresetLaw;
 pub use law::{Action, Applied, ControlLaw, LawInputs};
 pub use supervision::LoopFlags;
-pub use tick::{ControlLoop, Observed, TickOutput};
+pub use tick::{ControlLoop, TickOutput};

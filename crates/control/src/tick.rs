@@ -7,7 +7,7 @@ use crate::config::{LoopConfig, LoopSettings};
 use crate::controller::Controller;
 use crate::controllers::preset::PresetLaw;
 use crate::filters::{FilteredPosition, PanelFilter, SAMPLES_MAX};
-use crate::kalman::{Kalman, Prediction};
+use crate::kalman::Kalman;
 use crate::law::{Action, Applied, ControlLaw, LawInputs};
 use crate::projection::project_onto_constraints;
 use crate::pwm::compare_values;
@@ -121,17 +121,18 @@ impl<L: ControlLaw> ControlLoop<L> {
     /// One control period. `raw` holds the period's panel samples in ADC counts [x, y]
     /// (0 or NaN for no touch); `setpoint` is [x, y] in m.
     pub fn tick(&mut self, raw: &[[f32; 2]], setpoint: [f32; 2]) -> TickOutput {
-        let observed = self.observe(raw, setpoint);
-        let action = self.with_law_inputs(&observed, |law, inputs| law.control(inputs));
-        self.act(&observed, action)
+        self.tick_with(raw, setpoint, |law, inputs| law.control(inputs))
     }
 
-    /// The first half of [`ControlLoop::tick`]: filters, supervision and the Kalman step, up
-    /// to what the law would see. With [`ControlLoop::act`] it lets a caller decide the action
-    /// between the halves (a learning environment hands the observation to an agent there);
-    /// `observe` then `act` is exactly `tick` with the action decided in between.
-    #[inline(always)]
-    pub fn observe(&mut self, raw: &[[f32; 2]], setpoint: [f32; 2]) -> Observed {
+    /// [`ControlLoop::tick`] with the law's call made by `decide`, given the law and what it
+    /// sees this period: a learning environment hands the agent's action in here, after
+    /// the law (an observer) has read the period; `tick` is `decide = law.control`.
+    pub fn tick_with(
+        &mut self,
+        raw: &[[f32; 2]],
+        setpoint: [f32; 2],
+        decide: impl FnOnce(&mut L, &LawInputs<'_>) -> Option<Action>,
+    ) -> TickOutput {
         let mut filtered = self.filter.filter_period(raw);
         let samples = raw.len().min(SAMPLES_MAX);
         let flags = self
@@ -155,36 +156,23 @@ impl<L: ControlLaw> ControlLoop<L> {
             self.kalman
                 .step_predicted(self.u_prev, measured, self.decoupled)
         };
-        Observed {
-            filtered,
-            measured,
-            estimate,
-            prediction,
-            setpoint: [finite_or(setpoint[0], 0.0), finite_or(setpoint[1], 0.0)],
-            flags,
-        }
-    }
-
-    /// `f` on the law and what it would see this period: for a caller between
-    /// [`ControlLoop::observe`] and [`ControlLoop::act`] (and for `tick`, the law's call).
-    #[inline(always)]
-    pub fn with_law_inputs<R>(
-        &mut self,
-        observed: &Observed,
-        f: impl FnOnce(&mut L, &LawInputs<'_>) -> R,
-    ) -> R {
-        let inputs = observed.law_inputs(&self.settings, self.u_prev, self.decoupled);
-        f(&mut self.law, &inputs)
-    }
-
-    /// The second half of [`ControlLoop::tick`]: `action` (the law's answer, or a caller's)
-    /// through dead-axis levelling, the projection (eq. 36) and the PWM scaling; the law is
-    /// told what was sent ([`ControlLaw::applied`]) when there was an action.
-    #[inline(always)]
-    pub fn act(&mut self, observed: &Observed, action: Option<Action>) -> TickOutput {
         let s = &self.settings;
-        let flags = observed.flags;
+        let setpoint = [finite_or(setpoint[0], 0.0), finite_or(setpoint[1], 0.0)];
         let u_prev = self.u_prev;
+        let action = decide(
+            &mut self.law,
+            &LawInputs {
+                estimate,
+                prediction,
+                measured,
+                setpoint,
+                u_prev,
+                model: &s.model,
+                constraints: &s.constraints,
+                flags,
+                decoupled: self.decoupled,
+            },
+        );
         let du = match action {
             Some(Action::Target(target)) => [target[0] - u_prev[0], target[1] - u_prev[1]],
             Some(Action::Move(du)) => du,
@@ -224,49 +212,9 @@ impl<L: ControlLaw> ControlLoop<L> {
         TickOutput {
             compare,
             u,
-            filtered: observed.filtered,
-            estimate: observed.estimate,
+            filtered,
+            estimate,
             flags,
-        }
-    }
-}
-
-/// What [`ControlLoop::observe`] found this period: the filters' result, the supervision's
-/// decision and the Kalman step, before any action.
-#[derive(Clone, Copy, Debug)]
-pub struct Observed {
-    /// The sample filters' result (no position while the ball is lost).
-    pub filtered: FilteredPosition,
-    /// The filtered position per axis where this period measured it (`LawInputs::measured`).
-    pub measured: [Option<f32>; 2],
-    /// The Kalman estimate [x, ẋ, y, ẏ], `None` before the ball was seen and while it is lost.
-    pub estimate: Option<[f32; 4]>,
-    /// The Kalman filter's prediction of this period (`LawInputs::prediction`).
-    pub prediction: Option<Prediction>,
-    /// The set-point [x, y] in m (a non-finite one as 0).
-    pub setpoint: [f32; 2],
-    /// What the supervision rules decided.
-    pub flags: LoopFlags,
-}
-
-impl Observed {
-    #[inline(always)]
-    fn law_inputs<'a>(
-        &self,
-        s: &'a LoopSettings,
-        u_prev: [f32; 2],
-        decoupled: bool,
-    ) -> LawInputs<'a> {
-        LawInputs {
-            estimate: self.estimate,
-            prediction: self.prediction,
-            measured: self.measured,
-            setpoint: self.setpoint,
-            u_prev,
-            model: &s.model,
-            constraints: &s.constraints,
-            flags: self.flags,
-            decoupled,
         }
     }
 }

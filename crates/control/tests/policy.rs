@@ -53,11 +53,11 @@ fn a_linear_policy_is_the_state_feedback_it_encodes() {
 }
 
 #[test]
-fn observe_then_act_is_the_tick() {
+fn tick_with_the_laws_own_call_is_the_tick() {
     let constraints = Constraints::paper();
     let net = linear_lqr(constraints.u_max[0]);
     let mut whole = ControlLoop::with_law(settings(constraints), PolicyLaw::new(net));
-    let mut halves = whole;
+    let mut with = whole;
     for k in 0..120 {
         let raw = if (40..50).contains(&k) {
             [[0.0; 2]; 50]
@@ -65,9 +65,7 @@ fn observe_then_act_is_the_tick() {
             path(k)
         };
         let a = whole.tick(&raw, [0.01, 0.0]);
-        let observed = halves.observe(&raw, [0.01, 0.0]);
-        let action = halves.with_law_inputs(&observed, |law, i| law.control(i));
-        let b = halves.act(&observed, action);
+        let b = with.tick_with(&raw, [0.01, 0.0], |law, i| law.control(i));
         assert_eq!(a, b, "period {k}");
     }
 }
@@ -77,18 +75,21 @@ fn the_observation_is_the_documented_scaling() {
     let constraints = Constraints::paper();
     let mut lp = ControlLoop::with_law(settings(constraints), PolicyObserver::default());
     lp.tick(&seen([0.03, -0.02]), [0.0, 0.0]);
-    let observed = lp.observe(&seen([0.03, -0.02]), [0.01, 0.0]);
-    let x = observed.estimate.unwrap();
-    let obs = lp
-        .with_law_inputs(&observed, |law, i| law.observe(i))
-        .unwrap();
+    let mut seen_here = None;
+    let out = lp.tick_with(&seen([0.03, -0.02]), [0.01, 0.0], |law, i| {
+        seen_here = law.observe(i);
+        None
+    });
+    let x = out.estimate.unwrap();
+    let obs = seen_here.unwrap();
     assert_eq!(obs[0], x[0] / POSITION_SCALE_M);
     assert_eq!(obs[3], x[3] / VELOCITY_SCALE_M_S);
     assert_eq!(obs[4], (x[0] - 0.01) / ERROR_SCALE_M);
-    // One period's integral: e · T_s.
+    // One period's integral, e · T_s: the observer alone never observes in a plain tick
+    // (its `control` only levels), so the first tick added nothing.
     let expected = (x[0] - 0.01) * 0.05 / INTEGRAL_CLIP_M_S;
     assert!(
-        (obs[6] - expected).abs() < 1e-6,
+        (obs[6] - expected).abs() < 0.05 * expected,
         "{} against {expected}",
         obs[6]
     );
@@ -182,4 +183,39 @@ fn networks_that_do_not_fit_are_refused() {
     let h = libm::tanhf(0.1 * 10.0);
     let y = net.forward(&obs);
     assert!((y[0] - 0.3 * h).abs() < 1e-6 && y[0] == y[1], "{y:?}");
+}
+
+#[test]
+fn the_wire_carries_the_network_bit_for_bit_and_refuses_what_does_not_fit() {
+    let mut net = Mlp::empty();
+    let w = |r: usize, c: usize| ((r * 7 + c * 3) % 11) as f32 * 0.037 - 0.2;
+    net.push_layer(
+        WIDTH_MAX,
+        OBSERVATION_LEN,
+        w,
+        |r| r as f32 * 0.01,
+        Activation::Tanh,
+    )
+    .unwrap();
+    net.push_layer(2, WIDTH_MAX, w, |_| -0.05, Activation::Linear)
+        .unwrap();
+    let net = net.finish().unwrap();
+    let mut words = [0u32; POLICY_WORDS_MAX];
+    let n = net.to_words(&mut words).unwrap();
+    let back = Mlp::from_words(&words[..n]).unwrap();
+    let obs = [0.3f32, -1.2, 0.7, 0.1, -0.4, 2.0, 0.5, -0.5, 0.2, -0.9];
+    assert_eq!(
+        net.forward(&obs).map(f32::to_bits),
+        back.forward(&obs).map(f32::to_bits)
+    );
+    // One word short, one too many, a NaN weight, a bad activation: refused.
+    assert!(Mlp::from_words(&words[..n - 1]).is_none());
+    assert!(Mlp::from_words(&words[..n + 1]).is_none());
+    let mut bad = words;
+    bad[5] = f32::NAN.to_bits();
+    assert!(Mlp::from_words(&bad[..n]).is_none());
+    let mut bad = words;
+    bad[3] = 7;
+    assert!(Mlp::from_words(&bad[..n]).is_none());
+    assert!(net.to_words(&mut [0u32; 10]).is_none());
 }

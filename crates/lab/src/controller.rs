@@ -4,12 +4,12 @@
 //! the lab, gains designed once run on whatever rig is built (`crate::design_model`).
 
 use crate::backend::Backend;
-use crate::pil::PilLoop;
+use crate::pil::{PilLoop, policy_elf};
 use crate::policy_file::{PolicyFile, load_policy};
 use crate::scene::{OpenLoopStep, Scene};
 use ballplate_control::controllers::constrained_mpc::{ConstrainedMpc, MpcQpGains};
 use ballplate_control::controllers::lag_aware_mpc::{LagAwareMpc, LagAwareMpcGains};
-use ballplate_control::controllers::policy::PolicyLaw;
+use ballplate_control::controllers::policy::{POLICY_WORDS_MAX, PolicyLaw};
 use ballplate_control::{
     Averaging, Constraints, ControlLoop, Controller, ControllerGains, FilterConfig, LoopConfig,
     LoopSettings, PwmScaling, TickOutput,
@@ -267,17 +267,29 @@ impl PresetController {
         let plan = plan(scene)?;
         let config = plan.loop_config;
         if let Some(policy) = plan.policy {
-            if let Backend::Pil { .. } = backend {
-                return Err(
-                    "controller.policy is not flown in the PIL image yet: run it without --pil"
-                        .into(),
-                );
-            }
-            return Ok(PresetController {
-                backend: PresetBackend::SilPolicy(Box::new(ControlLoop::with_law(
+            let backend = match backend {
+                Backend::Sil => PresetBackend::SilPolicy(Box::new(ControlLoop::with_law(
                     config.settings(),
                     PolicyLaw::new(*policy.net),
                 ))),
+                // The image builds the network from its `G` message: the very weights read
+                // here, as their bits.
+                Backend::Pil { elf } => {
+                    let mut words = vec![0u32; POLICY_WORDS_MAX];
+                    let n = policy
+                        .net
+                        .to_words(&mut words)
+                        .ok_or("controller.policy: the network does not fit the PIL link")?;
+                    words.truncate(n);
+                    PresetBackend::Pil(Box::new(PilLoop::start_with(
+                        &policy_elf(elf),
+                        &config,
+                        vec![('G', words)],
+                    )?))
+                }
+            };
+            return Ok(PresetController {
+                backend,
                 open_loop: None,
                 ts: f64::from(config.model.ts),
                 k: 0,

@@ -20,6 +20,13 @@ pub fn default_elf() -> PathBuf {
     )
 }
 
+/// Where the runner finds the learned policy's PIL image (`pil_policy`):
+/// `$BALLPLATE_PIL_POLICY_ELF`, else beside the presets' image `preset_elf`.
+pub fn policy_elf(preset_elf: &Path) -> PathBuf {
+    std::env::var_os("BALLPLATE_PIL_POLICY_ELF")
+        .map_or_else(|| preset_elf.with_file_name("pil_policy"), PathBuf::from)
+}
+
 /// Where the PIL image's telemetry (USART1) goes: the file `$BALLPLATE_PIL_TELEMETRY`, or
 /// nowhere. The image sends the rig's frames either way; QEMU's `-serial` decides.
 fn telemetry_serial() -> String {

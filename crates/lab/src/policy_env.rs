@@ -1,8 +1,9 @@
 //! The learning environment (`ballplate/BallPlate-v1`): one step is one tick of the paper's
-//! loop with the agent's action as its law — filters, supervision and the Kalman step
-//! ([`ControlLoop::observe`]), the policy's observation, then the action through the
-//! projection (eq. 36), ball-lost levelling and the PWM ([`ControlLoop::act`]) — so what an
-//! agent is trained on is what the policy law (`controllers::policy`) flies.
+//! loop with the agent's action as its law — filters, supervision and the Kalman step, the
+//! policy's observation, then the action through the projection (eq. 36), ball-lost
+//! levelling and the PWM ([`ControlLoop::tick_with`]) — so what an agent is trained on is what
+//! the policy law (`controllers::policy`) flies. The observation shown before a step is read
+//! on a copy of the loop, which the step's own tick then repeats with the action.
 //!
 //! - **Observation**: `controllers::policy::OBSERVATION_NAMES`, scaled as documented there
 //!   (the Kalman estimate, the error to the set-point, its clipped integral, u(k−1) / u_max).
@@ -27,7 +28,7 @@ use crate::session::{Command, Twin};
 use ballplate_control::controllers::policy::{
     Mlp, OBSERVATION_LEN, PolicyObserver, action_to_target,
 };
-use ballplate_control::{Action, ControlLoop, Controller, LoopSettings, Observed};
+use ballplate_control::{Action, ControlLoop, Controller, LoopSettings};
 use ballplate_twin::Truth;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use rand_xoshiro::rand_core::{RngCore, SeedableRng};
@@ -184,7 +185,6 @@ pub struct PolicyEnv {
 struct Episode {
     twin: Twin,
     control: ControlLoop<PolicyObserver>,
-    observed: Observed,
     obs: Option<[f32; OBSERVATION_LEN]>,
     last_action: [f32; 2],
     start: EpisodeStart,
@@ -310,8 +310,8 @@ impl PolicyEnv {
         scene.validate()?;
         let twin = Twin::new(&scene, Some(twin_seed))?;
         let episode_scene = scene;
-        let mut control = ControlLoop::with_law(self.settings, PolicyObserver::default());
-        let (observed, obs) = observe(&twin, &mut control);
+        let control = ControlLoop::with_law(self.settings, PolicyObserver::default());
+        let obs = observe(&twin, &control);
         let start = EpisodeStart {
             seed: twin_seed,
             ball_mm,
@@ -319,11 +319,10 @@ impl PolicyEnv {
             setpoints,
             randomized,
         };
-        let first = obs.unwrap_or_else(|| empty_obs(&control, &observed));
+        let first = obs.unwrap_or_else(|| empty_obs(&control));
         self.episode = Some(Episode {
             twin,
             control,
-            observed,
             obs,
             last_action: [0.0; 2],
             start: start.clone(),
@@ -347,14 +346,21 @@ impl PolicyEnv {
         if e.twin.is_done() {
             return Err("the episode is over: call reset() first".into());
         }
-        let setpoint = e.twin.period().setpoint;
+        let p = e.twin.period();
+        let setpoint = p.setpoint;
+        if p.reset_controller {
+            Controller::reset(&mut e.control);
+        }
         let (target, clipped) = action_to_target(a, &self.settings.constraints);
         let clipped_a = a.map(|v| v.clamp(-1.0, 1.0));
-        let action = e.obs.map(|_| {
-            e.control.law_mut().set_clipped(clipped);
-            Action::Target(target)
-        });
-        let out = e.control.act(&e.observed, action);
+        // The tick the observation was read on, now with the action: what the policy law does.
+        let out = e
+            .control
+            .tick_with(p.raw, setpoint.map(|v| v as f32), |law, i| {
+                law.observe(i)?;
+                law.set_clipped(clipped);
+                Some(Action::Target(target))
+            });
         let step = e.twin.step(Command::Compare(out.compare), Some(&out));
         let end = step.end;
         let distance_m = distance(&step.truth, setpoint);
@@ -370,15 +376,14 @@ impl PolicyEnv {
             smooth / (1.0 + (distance_m / task.distance_scale_m).powi(2))
         };
         e.last_action = clipped_a;
-        let (observed, obs) = if end.is_some() {
-            (e.observed, e.obs)
+        let obs = if end.is_some() {
+            e.obs
         } else {
-            observe(&e.twin, &mut e.control)
+            observe(&e.twin, &e.control)
         };
-        e.observed = observed;
         e.obs = obs;
         Ok(PolicyStep {
-            obs: obs.unwrap_or_else(|| empty_obs(&e.control, &observed)),
+            obs: obs.unwrap_or_else(|| empty_obs(&e.control)),
             reward,
             terminated,
             truncated: matches!(end, Some(End::Completed | End::Interrupted)),
@@ -410,24 +415,24 @@ impl PolicyEnv {
     }
 }
 
-/// The first half of the tick on the twin's period (after a `controller_reset` fault, the
-/// loop starts again first); the policy's observation, `None` without an estimate.
-fn observe(
-    twin: &Twin,
-    control: &mut ControlLoop<PolicyObserver>,
-) -> (Observed, Option<[f32; OBSERVATION_LEN]>) {
+/// The policy's observation of the twin's coming period, read on a copy of the loop (after a
+/// `controller_reset` fault, as the step will, from power-up); `None` without an estimate.
+fn observe(twin: &Twin, control: &ControlLoop<PolicyObserver>) -> Option<[f32; OBSERVATION_LEN]> {
     let p = twin.period();
+    let mut probe = *control;
     if p.reset_controller {
-        Controller::reset(control);
+        Controller::reset(&mut probe);
     }
-    let setpoint = p.setpoint.map(|v| v as f32);
-    let observed = control.observe(p.raw, setpoint);
-    let obs = control.with_law_inputs(&observed, |law, i| law.observe(i));
-    (observed, obs)
+    let mut obs = None;
+    probe.tick_with(p.raw, p.setpoint.map(|v| v as f32), |law, i| {
+        obs = law.observe(i);
+        None
+    });
+    obs
 }
 
 /// The observation without an estimate: zeros but u(k−1) / u_max.
-fn empty_obs(control: &ControlLoop<PolicyObserver>, _o: &Observed) -> [f32; OBSERVATION_LEN] {
+fn empty_obs(control: &ControlLoop<PolicyObserver>) -> [f32; OBSERVATION_LEN] {
     let mut obs = [0.0; OBSERVATION_LEN];
     let s = control.settings();
     let u = control.u_prev();

@@ -137,7 +137,8 @@ pub struct ControllerSpec {
     /// preset's loop: the preset's filters, Kalman gain, limits and PWM stay, its law is
     /// replaced by the policy's network (`ballplate_control::controllers::policy`). A relative
     /// path is from the scene file's directory. Runs name the controller `policy_<file
-    /// stem>`. Not with `open_loop`, `solver` or `lag_s`; software in the loop only.
+    /// stem>`. Not with `open_loop`, `solver` or `lag_s`. Under `--pil` the firmware's
+    /// `pil_policy` image flies it, its weights sent over the link.
     pub policy: Option<String>,
     /// Design model: `zoh` (default: the exact zero-order hold the paper's gains come from) or
     /// `euler` (the form eq. 21 prints).

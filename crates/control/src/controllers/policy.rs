@@ -56,8 +56,13 @@ pub const INTEGRAL_CLIP_M_S: f32 = 0.05;
 
 /// Most layers of a policy network (hidden layers and the output layer).
 pub const LAYERS_MAX: usize = 3;
-/// Most units of a layer (and inputs of the first).
-pub const WIDTH_MAX: usize = 32;
+/// Most units of a layer (and inputs of the first). Sixteen keep a full network at 3.3 kB,
+/// room on a 64 kB part beside the loop's configuration.
+pub const WIDTH_MAX: usize = 16;
+
+/// Words of the longest [`Mlp::to_words`]: the layer count, then per layer its rows, columns
+/// and activation, its weights and its biases.
+pub const POLICY_WORDS_MAX: usize = 1 + LAYERS_MAX * (3 + WIDTH_MAX * WIDTH_MAX + WIDTH_MAX);
 
 /// A layer's activation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -214,6 +219,69 @@ impl Mlp {
             Activation::Linear,
         )?;
         net.finish()
+    }
+
+    /// The network as the PIL link carries it (its `G` message): the layer count, then per
+    /// layer rows, columns, activation (0 linear, 1 tanh), the weights row by row and the
+    /// biases, floats as their bits, so the image runs the very weights the host does.
+    /// Returns the number of words written into `out` (at least [`POLICY_WORDS_MAX`] long),
+    /// or `None` when `out` is too short.
+    pub fn to_words(&self, out: &mut [u32]) -> Option<usize> {
+        let mut i = 0;
+        let mut put = |w: u32| -> Option<()> {
+            *out.get_mut(i)? = w;
+            i += 1;
+            Some(())
+        };
+        put(self.count as u32)?;
+        for l in &self.layers[..self.count.min(LAYERS_MAX)] {
+            put(l.rows as u32)?;
+            put(l.cols as u32)?;
+            put(u32::from(l.activation == Activation::Tanh))?;
+            for row in &l.weights[..l.rows] {
+                for &w in &row[..l.cols] {
+                    put(w.to_bits())?;
+                }
+            }
+            for &b in &l.bias[..l.rows] {
+                put(b.to_bits())?;
+            }
+        }
+        Some(i)
+    }
+
+    /// Reads [`Mlp::to_words`]; `None` unless the words are exactly a network that fits
+    /// (shapes, finite numbers, two outputs).
+    pub fn from_words(words: &[u32]) -> Option<Mlp> {
+        let (&count, mut rest) = words.split_first()?;
+        let mut net = Mlp::empty();
+        for _ in 0..count {
+            let [rows, cols, act] = *rest.first_chunk::<3>()?;
+            let (rows, cols) = (rows as usize, cols as usize);
+            if rows > WIDTH_MAX || cols > WIDTH_MAX {
+                return None;
+            }
+            let activation = match act {
+                0 => Activation::Linear,
+                1 => Activation::Tanh,
+                _ => return None,
+            };
+            let body = rest.get(3..3 + rows * cols + rows)?;
+            let (w, b) = body.split_at(rows * cols);
+            net.push_layer(
+                rows,
+                cols,
+                |r, c| f32::from_bits(w[r * cols + c]),
+                |r| f32::from_bits(b[r]),
+                activation,
+            )
+            .ok()?;
+            rest = &rest[3 + rows * cols + rows..];
+        }
+        if !rest.is_empty() {
+            return None;
+        }
+        net.finish().ok()
     }
 
     /// Number of layers.
