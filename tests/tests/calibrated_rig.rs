@@ -105,7 +105,7 @@ fn every_paper_fault_and_policy_scene_runs_on_the_calibrated_rig() {
     for (folder, scenes) in [
         ("scenes/paper", 10),
         ("scenes/faults", 33),
-        ("scenes/policies", 1),
+        ("scenes/policies", 2),
     ] {
         let mut n = 0;
         for entry in std::fs::read_dir(ballplate_tests::repo_path(folder)).unwrap() {

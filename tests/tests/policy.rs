@@ -69,6 +69,23 @@ fn a_bad_policy_file_is_refused_with_one_line_naming_it() {
     );
 }
 
+#[test]
+fn a_policy_path_is_from_the_scene_file_or_from_the_working_directory_when_set() {
+    let s = scene(&[]);
+    let from_file = std::path::PathBuf::from(s.controller.policy.unwrap());
+    assert_eq!(
+        from_file.canonicalize().unwrap(),
+        repo_path("scenes/policies/ars_linear.json")
+            .canonicalize()
+            .unwrap()
+    );
+    let s = scene(&["controller.policy=\"some/p.json\""]);
+    assert_eq!(
+        std::path::PathBuf::from(s.controller.policy.unwrap()),
+        std::env::current_dir().unwrap().join("some/p.json")
+    );
+}
+
 /// The committed linear policy through a tanh layer: hidden = tanh(0.1 · W obs), output =
 /// 10 · hidden, so it flies much as the linear law does while every tick calls `libm::tanhf`.
 fn tanh_network() -> Mlp {

@@ -67,7 +67,7 @@ pub fn parse_scene(text: &str, path: &Path, overrides: &[Override]) -> Result<Sc
         toml::from_str(text).map_err(|e| toml_error(text, path, &e))?
     };
     for o in overrides {
-        set_key(&mut table, &o.key, o.value.clone())
+        set_key(&mut table, &o.key, from_working_directory(o))
             .map_err(|m| SceneError(format!("{}: key {}: {m}", path.display(), o.key)))?;
     }
     let text = toml::to_string(&table).map_err(|e| SceneError(e.to_string()))?;
@@ -89,6 +89,21 @@ pub fn parse_scene(text: &str, path: &Path, overrides: &[Override]) -> Result<Sc
         .finish(path)
         .map_err(|e| SceneError(format!("{} (with {label})", e.0)))?;
     Ok(scene)
+}
+
+/// An override's value, with a relative `controller.policy` path made absolute from the
+/// working directory: given on the command line (or from Python), a path is the user's, not
+/// the scene file's (which a path written in the file is relative to).
+fn from_working_directory(o: &Override) -> toml::Value {
+    match (&o.value, o.key.as_str()) {
+        (toml::Value::String(p), "controller.policy") if Path::new(p).is_relative() => {
+            std::path::absolute(p).map_or_else(
+                |_| o.value.clone(),
+                |a| toml::Value::String(a.to_string_lossy().into_owned()),
+            )
+        }
+        _ => o.value.clone(),
+    }
 }
 
 /// Reads the scene file at `path` and parses it with `overrides` (see [`parse_scene`]).

@@ -136,7 +136,8 @@ pub struct ControllerSpec {
     /// A learned policy file (JSON, `crates/lab/src/policy_file.rs`) to run as the law in the
     /// preset's loop: the preset's filters, Kalman gain, limits and PWM stay, its law is
     /// replaced by the policy's network (`ballplate_control::controllers::policy`). A relative
-    /// path is from the scene file's directory. Runs name the controller `policy_<file
+    /// path is from the scene file's directory (given with `--set`, from the working
+    /// directory). Runs name the controller `policy_<file
     /// stem>`. Not with `open_loop`, `solver` or `lag_s`. Under `--pil` the firmware's
     /// `pil_policy` image flies it, its weights sent over the link.
     pub policy: Option<String>,
