@@ -17,6 +17,45 @@ use std::path::PathBuf;
 #[pyclass(module = "ballplate._ballplate", unsendable)]
 pub struct PolicyEnvCore {
     env: PolicyEnv,
+    /// Append the period's raw samples (ADC counts, no touch as 0) to the observation.
+    observe_raw: bool,
+    /// Append the privileged truth [x, y, vx, vy, tilt_phi, tilt_theta, servo_phi,
+    /// servo_theta] (m, m/s, rad) to the observation.
+    observe_truth: bool,
+    /// Raw samples per period (the raw block holds twice this).
+    samples: usize,
+}
+
+impl PolicyEnvCore {
+    /// The observation with the opt-in blocks after it.
+    fn extended(&self, obs: &[f32]) -> Vec<f32> {
+        let mut out = obs.to_vec();
+        let Some(twin) = self.env.twin() else {
+            return out;
+        };
+        if self.observe_raw {
+            let start = out.len();
+            out.resize(start + 2 * self.samples, 0.0);
+            for (slot, s) in out[start..].chunks_mut(2).zip(twin.period().raw) {
+                for n in 0..2 {
+                    slot[n] = if s[n].is_finite() { s[n] } else { 0.0 };
+                }
+            }
+        }
+        if self.observe_truth {
+            let t = twin.truth();
+            for v in t
+                .ball_plate_pos
+                .iter()
+                .chain(&t.ball_plate_vel)
+                .chain(&t.plate_tilt)
+                .chain(&t.servo_angle)
+            {
+                out.push(*v as f32);
+            }
+        }
+        out
+    }
 }
 
 fn start_dict<'py>(py: Python<'py>, s: &EpisodeStart) -> PyResult<Bound<'py, PyDict>> {
@@ -42,9 +81,10 @@ fn start_dict<'py>(py: Python<'py>, s: &EpisodeStart) -> PyResult<Bound<'py, PyD
 impl PolicyEnvCore {
     /// `PolicyEnvCore(scene, *, set=None, plant=None, duration_s=20, start_fraction=0.5,
     /// start_speed_mm_s=100, setpoint_mm=(80, 60), hold_s=(2, 6), randomize=[],
-    /// distance_scale_m=0.02, smoothness=0.5, fall_penalty=10)`.
+    /// distance_scale_m=0.02, smoothness=0.5, fall_penalty=10, observe_raw=False,
+    /// observe_truth=False)`.
     #[new]
-    #[pyo3(signature = (scene, *, set=None, plant=None, duration_s=20.0, start_fraction=0.5, start_speed_mm_s=100.0, setpoint_mm=(80.0, 60.0), hold_s=(2.0, 6.0), randomize=Vec::new(), distance_scale_m=0.02, smoothness=0.5, fall_penalty=10.0))]
+    #[pyo3(signature = (scene, *, set=None, plant=None, duration_s=20.0, start_fraction=0.5, start_speed_mm_s=100.0, setpoint_mm=(80.0, 60.0), hold_s=(2.0, 6.0), randomize=Vec::new(), distance_scale_m=0.02, smoothness=0.5, fall_penalty=10.0, observe_raw=false, observe_truth=false))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -60,6 +100,8 @@ impl PolicyEnvCore {
         distance_scale_m: f64,
         smoothness: f64,
         fall_penalty: f64,
+        observe_raw: bool,
+        observe_truth: bool,
     ) -> PyResult<PolicyEnvCore> {
         let src = source(scene, set, plant)?;
         let task = TaskConfig {
@@ -73,13 +115,24 @@ impl PolicyEnvCore {
             smoothness,
             fall_penalty,
         };
-        let env = py
+        let (env, samples) = py
             .detach(|| {
                 let scene = src.scene(&[])?;
-                PolicyEnv::new(scene, task).map_err(|e| src.context(e))
+                // What the twin samples a period: the raw block's length.
+                let samples = ballplate_lab::Twin::new(&scene, None)
+                    .map_err(|e| src.context(e))?
+                    .samples_per_period();
+                PolicyEnv::new(scene, task)
+                    .map(|e| (e, samples))
+                    .map_err(|e| src.context(e))
             })
             .map_err(PyValueError::new_err)?;
-        Ok(PolicyEnvCore { env })
+        Ok(PolicyEnvCore {
+            env,
+            observe_raw,
+            observe_truth,
+            samples,
+        })
     }
 
     /// The observation's entries, in order.
@@ -92,6 +145,12 @@ impl PolicyEnvCore {
     #[getter]
     fn u_max(&self) -> [f32; 2] {
         self.env.settings().constraints.u_max
+    }
+
+    /// Raw panel samples per period (the raw block of the observation holds twice this).
+    #[getter]
+    fn samples_per_period(&self) -> usize {
+        self.samples
     }
 
     /// The control period T_s [s].
@@ -111,7 +170,8 @@ impl PolicyEnvCore {
         let (obs, start) = py
             .detach(|| env.reset(seed))
             .map_err(PyValueError::new_err)?;
-        Ok((PyArray1::from_slice(py, &obs), start_dict(py, &start)?))
+        let obs = self.extended(&obs);
+        Ok((PyArray1::from_vec(py, obs), start_dict(py, &start)?))
     }
 
     /// One period with action `a` ∈ [−1, 1]² (clipped): `(obs, reward, terminated,
@@ -145,7 +205,7 @@ impl PolicyEnvCore {
             info.set_item("end", e.as_str())?;
         }
         Ok((
-            PyArray1::from_slice(py, &s.obs),
+            PyArray1::from_vec(py, self.extended(&s.obs)),
             s.reward,
             s.terminated,
             s.truncated,

@@ -65,6 +65,12 @@ def test_the_return_ranks_lqr2_above_zero_above_random_and_full_tilt():
 def test_check_env_and_the_spaces():
     env = make(duration_s=2.0)
     check_env(env, skip_render_check=True)
+    full = make(duration_s=2.0, observe=("raw", "truth"))
+    check_env(full, skip_render_check=True)
+    obs, _ = full.reset(seed=5)
+    assert len(obs) == len(full.observation_names) == 10 + 2 * 50 + 8
+    assert full.observation_names[-8:-6] == ["x_true_m", "y_true_m"]
+    assert abs(obs[-8] - full.truth()["ball_plate_pos"][0]) < 1e-6
     assert env.action_space.shape == (2,) and env.action_space.high.tolist() == [1.0, 1.0]
     assert env.observation_names[:2] == ["x_hat", "vx_hat"] and len(env.observation_names) == 10
 

@@ -12,7 +12,10 @@ Observation (float32, 10 entries, ``observation_names``)
     (``integral_x, integral_y``, / 0.05 m·s; it stops on an axis whose action is clipped or
     limited), and u(k-1) / u_max (``u_prev_x, u_prev_y``). Before the ball is first seen and
     while it is lost there is no estimate: all zeros but u(k-1), ``info["estimate"]`` is False,
-    and the loop levels the plate whatever the action.
+    and the loop levels the plate whatever the action. Opt-in, as in v0: ``observe=("raw",)``
+    appends the period's raw panel samples ``[x_0, y_0, x_1, ...]`` (ADC counts, no touch as 0),
+    ``observe=("truth",)`` the privileged ``[x, y, vx, vy, tilt_phi, tilt_theta, servo_phi,
+    servo_theta]`` (m, m/s, rad). A policy file observes the first ten entries only.
 
 Action
     ``Box(-1, 1, (2,))``, clipped; u = a · u_max per axis (``constraints.u_max_deg``). A NaN
@@ -42,6 +45,7 @@ import gymnasium as gym
 import numpy as np
 
 from . import _ballplate
+from ._episode import observation_names, parse_observe
 
 _SEED_BOUND = 2**63
 
@@ -81,11 +85,13 @@ class BallPlateEnvV1(gym.Env):
         distance_scale_m: float = 0.02,
         smoothness: float = 0.5,
         fall_penalty: float = 10.0,
+        observe=None,
         render_mode: str | None = None,
         rrd_dir: str | os.PathLike = ".",
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or 'rerun', got {render_mode!r}")
+        blocks = parse_observe(observe)
         self._core = _ballplate.PolicyEnvCore(
             scene,
             set=set,
@@ -99,11 +105,15 @@ class BallPlateEnvV1(gym.Env):
             distance_scale_m=float(distance_scale_m),
             smoothness=float(smoothness),
             fall_penalty=float(fall_penalty),
+            observe_raw="raw" in blocks,
+            observe_truth="truth" in blocks,
         )
         self.render_mode = render_mode
         self._rrd_dir = os.fspath(rrd_dir)
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
-        self.observation_names = list(self._core.observation_names)
+        # v0's names of the opt-in blocks, after the policy's ten.
+        self.observation_names = list(self._core.observation_names) + observation_names(
+            self._core.samples_per_period, blocks)[6:]
         n = len(self.observation_names)
         # Entries are scaled to order 1; the estimate is unbounded in principle.
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(n,), dtype=np.float32)
