@@ -218,7 +218,8 @@ pub struct InitialSpec {
     pub drop_mm: f64,
     /// Velocity [x, y] of the ball at t = 0, rolling without slip on the level plate (a flick
     /// of a finger; randomised starts of the learning environment). Not with `drop_mm`. At most
-    /// 2000 mm/s per axis. Default [0, 0]: at rest.
+    /// 2000 mm/s per axis: faster, the ball crosses the 322 mm panel in under three periods.
+    /// Default [0, 0]: at rest.
     #[serde(default)]
     #[schemars(extend("x-unit" = "mm/s"))]
     pub velocity_mm_s: [f64; 2],

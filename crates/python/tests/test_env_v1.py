@@ -119,3 +119,12 @@ def test_the_rust_evaluation_is_the_python_loop(tmp_path):
     bad.write_text(json.dumps({**policy, "layers": [{"weights": [[1.0]], "bias": [0], "activation": "linear"}]}))
     with pytest.raises(ValueError, match=r"bad.json: layers\[0\]"):
         ballplate.run(LQR2, set={"controller.policy": str(bad)})
+
+
+def test_the_readme_example_runs_as_printed():
+    env = gym.make("ballplate/BallPlate-v1", scene=str(SCENES / "paper" / "fig05_mpc3.toml"),
+                   randomize={"plant.servo.lag_s[0]": (0.0, 0.08)})
+    obs, info = env.reset(seed=0)
+    assert 0.0 <= info["randomized"]["plant.servo.lag_s[0]"] <= 0.08
+    obs, reward, terminated, truncated, info = env.step([0.2, -0.1])
+    assert obs.shape == (10,) and 0.0 <= reward <= 1.0
