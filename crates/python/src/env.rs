@@ -19,8 +19,8 @@ use ballplate_lab::overrides::Override;
 use ballplate_lab::session::Command;
 use ballplate_lab::{End, Twin as LabTwin};
 use numpy::ndarray::Array2;
-use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
-use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
+use numpy::{PyArray1, PyArray2, PyReadonlyArray2};
+use pyo3::exceptions::{PyOSError, PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::PathBuf;
@@ -264,6 +264,40 @@ fn step_or_observe(c: &mut Core, a: [f64; 2], m: bool) -> Result<StepOut, String
     }
 }
 
+/// The rows of an (n, 2) float32 or float64 array, whatever its strides; a `TypeError` for
+/// any other type (the Python side converts those), a `ValueError` for another shape.
+fn action_rows(actions: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<[f64; 2]>> {
+    let rows = if let Ok(a) = actions.extract::<PyReadonlyArray2<'_, f32>>() {
+        rows_of(a.as_array(), n)
+    } else if let Ok(a) = actions.extract::<PyReadonlyArray2<'_, f64>>() {
+        rows_of(a.as_array(), n)
+    } else {
+        return Err(PyTypeError::new_err(
+            "actions must be a float32 or float64 numpy array of shape (num_envs, 2)",
+        ));
+    };
+    rows.ok_or_else(|| {
+        value_error(format!(
+            "actions must be ({n}, 2) servo-arm angles, got {:?}",
+            actions
+                .getattr("shape")
+                .map_or_else(|_| "no shape".into(), |s| s.to_string())
+        ))
+    })
+}
+
+fn rows_of<T: Copy + Into<f64>>(
+    a: numpy::ndarray::ArrayView2<'_, T>,
+    n: usize,
+) -> Option<Vec<[f64; 2]>> {
+    (a.shape() == [n, 2]).then(|| {
+        a.rows()
+            .into_iter()
+            .map(|r| [r[0].into(), r[1].into()])
+            .collect()
+    })
+}
+
 fn shape_f64(v: Vec<f64>, n: usize) -> PyResult<Array2<f64>> {
     Array2::from_shape_vec((n, 2), v).map_err(|e| PyRuntimeError::new_err(e.to_string()))
 }
@@ -487,6 +521,9 @@ pub struct VecCore {
     cores: Lockstep<Core, VecInput, Result<StepOut, String>>,
     /// Length of one observation.
     obs_len: usize,
+    /// The environments whose episode ended at the last step: the next step leaves them out
+    /// (next-step autoreset), and `reset_one` clears the flag.
+    ended: Vec<bool>,
 }
 
 /// One sub-environment's part of a batch step (a row the batch skips only reads its
@@ -540,7 +577,11 @@ impl VecCore {
         });
         let cores = Lockstep::new(cores, threads, vec_step)
             .map_err(|e| PyRuntimeError::new_err(format!("cannot start the env threads: {e}")))?;
-        Ok(VecCore { cores, obs_len })
+        Ok(VecCore {
+            cores,
+            obs_len,
+            ended: vec![false; num_envs],
+        })
     }
 
     /// Number of environments.
@@ -563,44 +604,41 @@ impl VecCore {
             .detach(|| self.cores.with(i, |core| core.reset(seed, &extra)))
             .ok_or_else(|| value_error(format!("environment {i} of {n}")))?
             .map_err(value_error)?;
+        self.ended[i] = false;
         Ok(PyArray1::from_vec(py, obs))
     }
 
-    /// Steps every environment whose `mask` entry is true with its row of `actions`
-    /// ((N, 2) rad), all in one call. Returns `(obs (N, D) float32, reward (N,), terminated
-    /// (N,), truncated (N,), error (N, 2), delta_u (N, 2), ends)`; rows not stepped hold the
-    /// current observation and zeros, `ends` lists (i, end) of the environments whose episode
-    /// ended.
+    /// Steps every environment with its row of `actions` ((N, 2) rad, float32 or float64),
+    /// all in one call, except those whose episode ended at the last step: Gymnasium's
+    /// next-step autoreset leaves them to the caller, who resets them (`reset_one`).
+    /// Returns `(obs (N, D) float32, reward (N,), terminated (N,), truncated (N,), details,
+    /// ends, restart)`: rows not stepped hold the current observation and zeros, `ends` lists
+    /// (i, end) of the environments whose episode ended, `restart` the rows left out. `details`
+    /// is `(error (N, 2), delta_u (N, 2))` when asked for (a reward function's inputs), else
+    /// `None`. The flags live here, not in Python, because the batch step is the hot loop:
+    /// each array operation on the Python side costs about as much as this whole conversion.
+    #[pyo3(signature = (actions, details=false))]
     #[allow(clippy::type_complexity)]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
-        actions: PyReadonlyArray2<'_, f64>,
-        mask: PyReadonlyArray1<'_, bool>,
+        actions: &Bound<'py, PyAny>,
+        details: bool,
     ) -> PyResult<(
         Bound<'py, PyArray2<f32>>,
         Bound<'py, PyArray1<f64>>,
         Bound<'py, PyArray1<bool>>,
         Bound<'py, PyArray1<bool>>,
-        Bound<'py, PyArray2<f64>>,
-        Bound<'py, PyArray2<f64>>,
+        Option<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)>,
         Vec<(usize, &'static str)>,
+        Vec<usize>,
     )> {
         let n = self.cores.len();
-        if actions.shape() != [n, 2] || mask.len() != n {
-            return Err(value_error(format!(
-                "actions must be ({n}, 2) servo-arm angles and mask ({n},), got {:?} and {:?}",
-                actions.shape(),
-                mask.shape()
-            )));
-        }
-        let a = actions.as_array();
-        let mask = mask.as_array();
-        let inputs: Vec<VecInput> = a
-            .rows()
+        let rows = action_rows(actions, n)?;
+        let inputs: Vec<VecInput> = rows
             .into_iter()
-            .zip(mask.iter())
-            .map(|(r, &m)| ([r[0], r[1]], m))
+            .zip(&self.ended)
+            .map(|(r, &ended)| (r, !ended))
             .collect();
         // Every action is checked before any twin moves: an error leaves all as they were.
         for (i, (a, m)) in inputs.iter().enumerate() {
@@ -621,6 +659,7 @@ impl VecCore {
                 None => return Err(value_error(format!("env {i} of {n}"))),
             }
         }
+        let restart: Vec<usize> = (0..n).filter(|&i| self.ended[i]).collect();
         let cores = &self.cores;
         let outs = py.detach(|| cores.step(inputs));
         let d = self.obs_len;
@@ -639,20 +678,29 @@ impl VecCore {
             reward.push(o.reward);
             term.push(o.terminated);
             trunc.push(o.truncated);
+            self.ended[i] = o.terminated || o.truncated;
             if let Some(e) = o.end {
                 ends.push((i, e));
             }
         }
         let obs = Array2::from_shape_vec((n, d), obs)
             .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        let details = if details {
+            Some((
+                PyArray2::from_owned_array(py, shape_f64(error, n)?),
+                PyArray2::from_owned_array(py, shape_f64(delta_u, n)?),
+            ))
+        } else {
+            None
+        };
         Ok((
             PyArray2::from_owned_array(py, obs),
             PyArray1::from_vec(py, reward),
             PyArray1::from_vec(py, term),
             PyArray1::from_vec(py, trunc),
-            PyArray2::from_owned_array(py, shape_f64(error, n)?),
-            PyArray2::from_owned_array(py, shape_f64(delta_u, n)?),
+            details,
             ends,
+            restart,
         ))
     }
 

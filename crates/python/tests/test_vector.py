@@ -84,3 +84,78 @@ def test_threads_do_not_change_results():
         ra, rb = a.step(act), b.step(act)
         for x, y in zip(ra[:4], rb[:4]):
             np.testing.assert_array_equal(x, y)
+
+
+def test_actions_of_any_float_or_int_type_and_layout_step_alike():
+    """The core reads float32 and float64 arrays in place (any strides); lists and integer
+    arrays are converted first. Every form steps the same twins the same way."""
+    a32 = actions(2, 12, seed=3)
+    forms = {
+        "float32": lambda a: a,
+        "float64": lambda a: a.astype(np.float64),
+        "strided": lambda a: np.asfortranarray(a.astype(np.float64)),
+        "list": lambda a: a.tolist(),
+    }
+    runs = {}
+    for name, form in forms.items():
+        vec = BallPlateVectorEnv(2, **KW)
+        vec.reset(seed=4)
+        runs[name] = [vec.step(form(a))[:4] for a in a32]
+    for name, run in runs.items():
+        for k, (got, want) in enumerate(zip(run, runs["float32"])):
+            for x, y in zip(got, want):
+                np.testing.assert_array_equal(x, y, err_msg=f"{name}, step {k}")
+    vec = BallPlateVectorEnv(2, **KW)
+    vec.reset(seed=4)
+    obs = vec.step(np.zeros((2, 2), np.int64))[0]
+    fresh = BallPlateVectorEnv(2, **KW)
+    fresh.reset(seed=4)
+    np.testing.assert_array_equal(obs, fresh.step(np.zeros((2, 2), np.float32))[0])
+    with pytest.raises(ValueError, match=r"\(2, 2\)"):
+        vec.step(np.zeros((2, 3), np.float32))
+
+
+def test_reward_fn_sees_what_the_single_env_gives_it_across_autoresets():
+    seen = []
+
+    def reward(obs, u, info):
+        seen.append(float(info["error"][0]))
+        return float(-np.abs(info["error"]).sum() - np.abs(info["delta_u"]).sum() + u[0])
+
+    n, steps = 2, 25
+    vec = BallPlateVectorEnv(n, reward_fn=reward, **KW)
+    singles = [gym.make(ID, reward_fn=reward, **KW) for _ in range(n)]
+    vec.reset(seed=7)
+    for i, e in enumerate(singles):
+        e.reset(seed=7 + i)
+    pending = [False] * n
+    restarts = 0
+    for k, act in enumerate(actions(n, steps, seed=2)):
+        _, vrew, vterm, vtrunc, _ = vec.step(act)
+        for i, e in enumerate(singles):
+            if pending[i]:
+                e.reset()
+                want, term, trunc = 0.0, False, False
+                restarts += 1
+            else:
+                _, want, term, trunc, _ = e.step(act[i])
+            assert vrew[i] == want, f"step {k} env {i}"
+            pending[i] = term or trunc
+    assert restarts >= n
+    assert any(s != 0.0 for s in seen)
+
+
+def test_an_ended_env_left_out_of_a_masked_reset_restarts_at_the_next_step():
+    vec = BallPlateVectorEnv(2, **KW)
+    vec.reset(seed=0)
+    zero = np.zeros((2, 2), np.float32)
+    while True:
+        _, _, term, trunc, _ = vec.step(zero)
+        if (term | trunc).all():
+            break
+    # Reset env 0 alone: env 1's episode is still over, so the next step restarts it.
+    obs0, info = vec.reset(options={"reset_mask": np.array([True, False])})
+    obs, rew, term, trunc, info = vec.step(zero)
+    assert rew[1] == 0.0 and not term[1] and not trunc[1]
+    assert info["_seed"][1] and not info["_seed"][0]
+    assert rew[0] != 0.0

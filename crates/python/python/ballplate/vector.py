@@ -75,7 +75,6 @@ class BallPlateVectorEnv(VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.observation_names = observation_names(probe.samples_per_period, self._observe)
         self._rngs: list[np.random.Generator | None] = [None] * self.num_envs
-        self._autoreset = np.zeros(self.num_envs, dtype=bool)
         self._started = False
         self._obs = np.zeros((self.num_envs,) + self.single_observation_space.shape, np.float32)
 
@@ -105,31 +104,34 @@ class BallPlateVectorEnv(VectorEnv):
         for i in np.flatnonzero(mask):
             self._obs[i], info = self._reset_one(int(i), seeds[i], options)
             infos = self._add_info(infos, info, int(i))
-            self._autoreset[i] = False
         self._started = True
         return self._obs.copy(), infos
 
     def step(self, actions):
         if not self._started:
             raise RuntimeError("call reset() before step()")
-        a = np.asarray(actions, dtype=np.float64)
-        if a.shape != (self.num_envs, 2):
-            raise ValueError(f"actions must have shape ({self.num_envs}, 2), got {a.shape}")
-        restart = self._autoreset.copy()
-        obs, rewards, terminated, truncated, error, delta_u, ends = self._core.step(
-            np.ascontiguousarray(a), ~restart
-        )
+        # The hot loop: with nothing to restart and no reward function of the user's, a step
+        # is the core's call alone (it keeps the autoreset flags and reads float32 and
+        # float64 arrays as they are).
+        want_details = self._reward_fn is not None
+        try:
+            out = self._core.step(actions, want_details)
+        except TypeError:
+            out = self._core.step(np.asarray(actions, dtype=np.float64), want_details)
+        obs, rewards, terminated, truncated, details, ends, restart = out
         infos: dict[str, Any] = {}
-        if self._reward_fn is not None:
-            for i in np.flatnonzero(~restart):
-                info = {"error": error[i], "delta_u": delta_u[i]}
-                rewards[i] = float(self._reward_fn(obs[i], obs[i, 4:6].astype(np.float64), info))
+        if details is not None:
+            error, delta_u = details
+            skip = set(restart)
+            for i in range(self.num_envs):
+                if i not in skip:
+                    info = {"error": error[i], "delta_u": delta_u[i]}
+                    rewards[i] = float(self._reward_fn(obs[i], obs[i, 4:6].astype(np.float64), info))
         for i, end in ends:
-            infos = self._add_info(infos, {"end": end}, int(i))
-        for i in np.flatnonzero(restart):
-            obs[i], info = self._reset_one(int(i), None, None)
-            infos = self._add_info(infos, info, int(i))
-        self._autoreset = terminated | truncated
+            infos = self._add_info(infos, {"end": end}, i)
+        for i in restart:
+            obs[i], info = self._reset_one(i, None, None)
+            infos = self._add_info(infos, info, i)
         self._obs = obs
         return obs, rewards, terminated, truncated, infos
 
