@@ -31,33 +31,9 @@ pub fn paper_on_ideal_lab(
         .expect("the paper scene loads")
 }
 
-/// A test's own empty folder under the system's temporary one, removed when the test ends,
-/// passed or failed, so that runs of the suite leave nothing behind.
-pub struct Scratch(PathBuf);
+pub use ballplate_lab::scratch::Scratch;
 
 /// [`Scratch`] named `name`, made unique to this process.
 pub fn scratch(name: &str) -> Scratch {
-    let dir = std::env::temp_dir().join(format!("{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    Scratch(dir)
-}
-
-impl std::ops::Deref for Scratch {
-    type Target = std::path::Path;
-    fn deref(&self) -> &std::path::Path {
-        &self.0
-    }
-}
-
-impl AsRef<std::path::Path> for Scratch {
-    fn as_ref(&self) -> &std::path::Path {
-        &self.0
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
+    Scratch::new(name)
 }

@@ -122,50 +122,11 @@ pub fn write_file(path: &Path, bytes: &[u8]) -> Result<(), LabError> {
         .map_err(|e| LabError::input(format!("{}: cannot write the file: {e}", path.display())))
 }
 
-/// Unit tests' scratch folders.
-#[cfg(test)]
-pub(crate) mod scratch {
-    use std::path::{Path, PathBuf};
-
-    /// A test's own empty folder under the system's temporary one, removed when the test ends,
-    /// passed or failed, so that runs of the suite leave nothing behind.
-    pub(crate) struct Scratch(PathBuf);
-
-    impl Scratch {
-        /// `name`, made unique to this process.
-        pub(crate) fn new(name: &str) -> Scratch {
-            let dir = std::env::temp_dir().join(format!("{name}-{}", std::process::id()));
-            let _ = std::fs::remove_dir_all(&dir);
-            std::fs::create_dir_all(&dir).unwrap();
-            Scratch(dir)
-        }
-    }
-
-    impl std::ops::Deref for Scratch {
-        type Target = Path;
-        fn deref(&self) -> &Path {
-            &self.0
-        }
-    }
-
-    impl AsRef<Path> for Scratch {
-        fn as_ref(&self) -> &Path {
-            &self.0
-        }
-    }
-
-    impl Drop for Scratch {
-        fn drop(&mut self) {
-            let _ = std::fs::remove_dir_all(&self.0);
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    use super::scratch::Scratch;
+    use crate::scratch::Scratch;
 
     fn scratch(name: &str) -> Scratch {
         Scratch::new(&format!("ballplate-atomic-{name}"))

@@ -30,6 +30,7 @@ pub mod runner;
 pub mod scene;
 pub mod schedule;
 pub mod schema;
+pub mod scratch;
 pub mod session;
 pub mod sweep;
 pub mod trace;

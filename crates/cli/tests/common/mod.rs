@@ -1,7 +1,7 @@
 //! Helpers shared by the command-line tests.
 #![allow(dead_code)]
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::{Command, Output};
 
 pub fn ballplate(args: &[&str]) -> Output {
@@ -21,40 +21,11 @@ pub fn repo() -> PathBuf {
         .join("../..")
 }
 
-/// A test's own folder under the system's temporary one, removed when the test ends, passed
-/// or failed, so that runs of the suite leave nothing behind.
-pub struct Scratch(PathBuf);
+pub use ballplate_lab::scratch::Scratch;
 
-impl std::ops::Deref for Scratch {
-    type Target = Path;
-    fn deref(&self) -> &Path {
-        &self.0
-    }
-}
-
-impl AsRef<Path> for Scratch {
-    fn as_ref(&self) -> &Path {
-        &self.0
-    }
-}
-
-impl AsRef<std::ffi::OsStr> for Scratch {
-    fn as_ref(&self) -> &std::ffi::OsStr {
-        self.0.as_os_str()
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
+/// [`Scratch`] named `name`, made unique to this process (and apart from the other suites').
 pub fn scratch(name: &str) -> Scratch {
-    let dir = std::env::temp_dir().join(format!("ballplate-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    Scratch(dir)
+    Scratch::new(&format!("ballplate-cli-{name}"))
 }
 
 pub fn assert_bad_input(out: &Output, must_name: &[&str]) {

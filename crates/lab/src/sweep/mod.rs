@@ -156,8 +156,8 @@ mod tests {
         p
     }
 
-    fn scratch(name: &str) -> crate::files::scratch::Scratch {
-        crate::files::scratch::Scratch::new(&format!("ballplate-sweep-{name}"))
+    fn scratch(name: &str) -> crate::scratch::Scratch {
+        crate::scratch::Scratch::new(&format!("ballplate-sweep-{name}"))
     }
 
     #[test]
