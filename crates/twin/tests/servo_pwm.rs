@@ -36,6 +36,24 @@ fn command_waits_for_the_next_pwm_frame() {
     assert_eq!(plant.active_compare(), [1250, 1100]);
 }
 
+/// The frames fall at `pwm.frame_phase_s` + k · 20 ms (TIM2 free-running beside TIM3): a
+/// compare value written at t = 0 waits for the first of them, so the phase is a wait of its
+/// own between 0 and one frame.
+#[test]
+fn frame_phase_moves_the_latch_with_it() {
+    for (phase_s, latch_step) in [(0.007, 7), (0.013, 13), (0.02, 20), (0.0, 20)] {
+        let mut p = PlantParams::default();
+        p.pwm.frame_phase_s = phase_s;
+        let mut plant = Plant::new(&p, [0.0, 0.0], 1).unwrap();
+        let mut one = [[0.0f32; 2]; 1];
+        for step in 1..=25 {
+            plant.step_period([1250, 1100], &mut one);
+            let moved = plant.servo_targets()[0] != 0.0;
+            assert_eq!(moved, step >= latch_step, "phase {phase_s} s, step {step}");
+        }
+    }
+}
+
 /// A step command moves the arm at the rate limit (60°/0.2 s) and stops inside the dead band.
 #[test]
 fn servo_step_moves_at_the_rate_limit_and_stops_inside_the_dead_band() {
