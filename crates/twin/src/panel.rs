@@ -20,8 +20,14 @@
 //! - a small base rate of both while resting, growing with rolling speed (§4.1: very rare at
 //!   rest, frequent while rolling even with 100 g+, as the ball skips on the film).
 //!
+//! - a slow read noise (off by default) adds to every reading an Ornstein-Uhlenbeck process
+//!   per axis, s ← a s + σ √(1 − a²) ξ with a = e^(−Δt/τ) per sample, stationary from the
+//!   first sample: interference slower than the samples, which their mean does not remove.
+//!
 //! Every draw comes from one seeded PCG generator, a fixed number of draws per sample, so the
-//! same seed gives bit-identical readings whatever happens.
+//! same seed gives bit-identical readings whatever happens. The slow noise draws from a second
+//! generator of its own, and only when it is on, so the first stream, and every run without
+//! it, stay as they were.
 
 use crate::params::PanelParams;
 use rand::{RngExt, SeedableRng};
@@ -59,17 +65,59 @@ pub struct Panel {
     size: [f64; 2],
     full: f64,
     rng: Pcg64,
+    slow: SlowNoise,
 }
 
+/// The slow read noise: one Ornstein-Uhlenbeck state per axis [counts].
+#[derive(Clone, Debug)]
+struct SlowNoise {
+    rng: Pcg64,
+    /// e^(−Δt/τ): what is left of the state after one sample interval.
+    decay: f64,
+    state: [f64; 2],
+    started: bool,
+}
+
+/// Seed offset of the slow noise's own generator: apart from the first stream's seed.
+const SLOW_NOISE_STREAM: u64 = 0x510e_0015_e5ee_d000;
+
 impl Panel {
-    /// A panel of `size` [m] = [width along x, height along y], seeded.
-    pub fn new(params: &PanelParams, size: [f64; 2], seed: u64) -> Self {
+    /// A panel of `size` [m] = [width along x, height along y], sampled every
+    /// `sample_interval_s` (the physics step), seeded.
+    pub fn new(params: &PanelParams, size: [f64; 2], sample_interval_s: f64, seed: u64) -> Self {
         Self {
             params: params.clone(),
             size,
             full: f64::from(1u32 << params.adc_bits),
             rng: Pcg64::seed_from_u64(seed),
+            slow: SlowNoise {
+                rng: Pcg64::seed_from_u64(seed ^ SLOW_NOISE_STREAM),
+                decay: (-sample_interval_s / params.slow_noise_time_s).exp(),
+                state: [0.0; 2],
+                started: false,
+            },
         }
+    }
+
+    /// The slow noise for this sample [counts], [0, 0] when it is off (no draw then).
+    fn slow_noise(&mut self) -> [f64; 2] {
+        let sigma = self.params.slow_noise_counts;
+        if sigma <= 0.0 {
+            return [0.0; 2];
+        }
+        let s = &mut self.slow;
+        let (keep, fresh) = if s.started {
+            (s.decay, (1.0 - s.decay * s.decay).sqrt())
+        } else {
+            // The first sample draws from the stationary distribution.
+            s.started = true;
+            (0.0, 1.0)
+        };
+        for state in &mut s.state {
+            let xi: f64 = s.rng.sample(StandardNormal);
+            *state = keep * *state + sigma * fresh * xi;
+        }
+        s.state
     }
 
     /// Where the panel reads a plate-frame position [m] on `axis`: (1 + s) x plus the bow
@@ -110,6 +158,8 @@ impl Panel {
         let noise_y: f64 = self.rng.sample(StandardNormal);
         let wild_x: f64 = self.rng.random();
         let wild_y: f64 = self.rng.random();
+        // A time process: it moves on whatever this sample reads.
+        let slow = self.slow_noise();
 
         let p = &self.params;
         let no_touch = if u_nan < p.nan_fraction {
@@ -149,8 +199,12 @@ impl Panel {
             ([x as f32, y as f32], ReadingKind::Displaced)
         } else {
             let c = self.counts_of(input.position);
-            let x = (c[0] + p.noise_counts * noise_x).round().clamp(0.0, max);
-            let y = (c[1] + p.noise_counts * noise_y).round().clamp(0.0, max);
+            let x = (c[0] + p.noise_counts * noise_x + slow[0])
+                .round()
+                .clamp(0.0, max);
+            let y = (c[1] + p.noise_counts * noise_y + slow[1])
+                .round()
+                .clamp(0.0, max);
             ([x as f32, y as f32], ReadingKind::Touch)
         }
     }

@@ -368,6 +368,18 @@ pub struct PanelParams {
     /// 0.05: 4-wire resistive panels are specified to about 1.5 % linearity.
     #[schemars(extend("x-unit" = "1", "minimum" = -0.05, "maximum" = 0.05))]
     pub linearity_error: PerAxis,
+    /// Slow read noise, σ [counts]: interference slower than the 1 ms samples (the servos'
+    /// current pulses and the mains picked up by the panel's high-impedance divider: "very
+    /// sensitive to disturbances", §4.1), which the mean of a period's samples (eq. 37) does
+    /// not average away as it does the white `noise_counts`. An Ornstein-Uhlenbeck process
+    /// per axis with correlation time `slow_noise_time_s`, added to the reading. Default 0. At
+    /// most 20 (1.6 mm on x, 1σ): chosen, half the settling band.
+    #[schemars(extend("x-unit" = "ADC count", "minimum" = 0, "maximum" = 20))]
+    pub slow_noise_counts: f64,
+    /// Correlation time of the slow read noise [s]. Default 0.05: chosen, one control period.
+    /// From 1 ms (white at the sampling rate) to 10 s (a drift).
+    #[schemars(extend("x-unit" = "s", "minimum" = 0.001, "maximum" = 10))]
+    pub slow_noise_time_s: f64,
 }
 
 impl Default for PanelParams {
@@ -386,6 +398,8 @@ impl Default for PanelParams {
             nan_fraction: 0.5,
             scale_error: PerAxis::both(0.0),
             linearity_error: PerAxis::both(0.0),
+            slow_noise_counts: 0.0,
+            slow_noise_time_s: 0.05,
         }
     }
 }
@@ -708,6 +722,20 @@ impl PlantParams {
         non_negative("panel.dropout_per_speed", a.dropout_per_speed)?;
         non_negative("panel.displaced_per_speed", a.displaced_per_speed)?;
         probability("panel.nan_fraction", a.nan_fraction)?;
+        if !(0.0..=20.0).contains(&a.slow_noise_counts) {
+            return Err(err(
+                "panel.slow_noise_counts",
+                "in [0, 20] counts",
+                a.slow_noise_counts,
+            ));
+        }
+        if !(0.001..=10.0).contains(&a.slow_noise_time_s) {
+            return Err(err(
+                "panel.slow_noise_time_s",
+                "in [0.001, 10] s",
+                a.slow_noise_time_s,
+            ));
+        }
         for axis in 0..2 {
             let (scale, bow) = (a.scale_error.of(axis), a.linearity_error.of(axis));
             if !(scale.is_finite() && scale.abs() <= 0.2) {

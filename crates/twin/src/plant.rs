@@ -89,6 +89,7 @@ impl Plant {
             panel: Panel::new(
                 &params.panel,
                 [params.plate.width_m, params.plate.height_m],
+                params.physics.dt_s,
                 seed,
             ),
             tilt_override: None,

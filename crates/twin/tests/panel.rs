@@ -16,7 +16,7 @@ fn resting_ball_reads_its_true_position_within_noise() {
     let p = PlantParams::default();
     let xy = [0.05, -0.03];
     let mut plant = Plant::new(&p, xy, 11).unwrap();
-    let panel = Panel::new(&p.panel, [p.plate.width_m, p.plate.height_m], 0);
+    let panel = Panel::new(&p.panel, [p.plate.width_m, p.plate.height_m], 0.001, 0);
     let mut samples = [[0.0f32; 2]; PERIOD];
     for _ in 0..4 {
         plant.step_period([1150, 1100], &mut samples);
@@ -189,7 +189,7 @@ fn kinds(panel: &mut Panel, input: &PanelInput, n: usize) -> (usize, usize, usiz
 fn panel_error_model_follows_the_normal_force_and_speed() {
     let p = PlantParams::default();
     let a = &p.panel;
-    let mut panel = Panel::new(a, [p.plate.width_m, p.plate.height_m], 17);
+    let mut panel = Panel::new(a, [p.plate.width_m, p.plate.height_m], 0.001, 17);
     let n = 20_000;
     let at = |force: f64, speed: f64| PanelInput {
         position: [0.01, 0.02],
@@ -263,10 +263,10 @@ fn panel_error_model_follows_the_normal_force_and_speed() {
 fn scale_and_linearity_error_move_the_reading_as_their_closed_form_says() {
     let mut p = PlantParams::default();
     let size = [p.plate.width_m, p.plate.height_m];
-    let nominal = Panel::new(&p.panel, size, 0);
+    let nominal = Panel::new(&p.panel, size, 0.001, 0);
     p.panel.scale_error = ballplate_twin::PerAxis([0.05, -0.1]);
     p.panel.linearity_error = ballplate_twin::PerAxis([0.015, 0.0]);
-    let off = Panel::new(&p.panel, size, 0);
+    let off = Panel::new(&p.panel, size, 0.001, 0);
     let half = [0.5 * size[0], 0.5 * size[1]];
     let peak = half[0] / 3f64.sqrt();
     let counts_per_m = [4096.0 / size[0], 4096.0 / size[1]];
@@ -300,12 +300,91 @@ fn scale_and_linearity_error_move_the_reading_as_their_closed_form_says() {
     );
     for x in [-0.1, -0.013, 0.0, 0.0721, 0.16] {
         let a = nominal.counts_of([x, -x]);
-        let b = Panel::new(&PlantParams::default().panel, size, 0).counts_of([x, -x]);
+        let b = Panel::new(&PlantParams::default().panel, size, 0.001, 0).counts_of([x, -x]);
         assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits));
         let plain = [
             x / size[0] * 4096.0 + 2048.0,
             -x / size[1] * 4096.0 + 2048.0,
         ];
         assert_eq!(a.map(f64::to_bits), plain.map(f64::to_bits));
+    }
+}
+
+/// The slow read noise (`panel.slow_noise_counts`, `panel.slow_noise_time_s`) is the
+/// Ornstein-Uhlenbeck process it is said to be: stationary variance σ² (plus the rounding's
+/// 1/12), lag-k autocorrelation e^(−kΔt/τ), and, unlike the white noise, a period's mean of n
+/// samples keeps Var = σ²/n² (n + 2 Σ_{k<n} (n − k) aᵏ), a = e^(−Δt/τ): what the mean filter
+/// (eq. 37) cannot average away.
+#[test]
+fn slow_noise_is_an_ornstein_uhlenbeck_process_the_mean_keeps() {
+    let mut p = PlantParams::default();
+    p.panel.noise_counts = 0.0;
+    p.panel.rest_dropout_prob = 0.0;
+    p.panel.rest_displaced_prob = 0.0;
+    p.panel.slow_noise_counts = 15.0;
+    let (dt, n_period) = (0.001, PERIOD);
+    let input = PanelInput {
+        position: [0.01, -0.02],
+        contact: true,
+        normal_force: 0.98,
+        speed: 0.0,
+    };
+    let size = [p.plate.width_m, p.plate.height_m];
+    for tau in [0.01, 0.05] {
+        p.panel.slow_noise_time_s = tau;
+        let mut panel = Panel::new(&p.panel, size, dt, 3);
+        let c = panel.counts_of(input.position);
+        let n = 400_000;
+        let r: Vec<f64> = (0..n)
+            .map(|_| {
+                let (s, kind) = panel.sample(&input);
+                assert_eq!(kind, ReadingKind::Touch);
+                f64::from(s[0]) - c[0]
+            })
+            .collect();
+        let mean = r.iter().sum::<f64>() / n as f64;
+        let var = r.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n as f64;
+        let sigma2 = 15.0f64.powi(2);
+        // An AR(1) series' sample variance has a relative standard error of
+        // √(2 (1 + a²) / ((1 − a²) N)): 0.7 % at τ = 10 ms, 1.6 % at 50 ms; 5 % is > 3 of them.
+        assert!(
+            (var / (sigma2 + 1.0 / 12.0) - 1.0).abs() < 0.05,
+            "τ {tau}: variance {var}"
+        );
+        let a = (-dt / tau).exp();
+        for lag in [1usize, 10] {
+            let cov = (0..n - lag)
+                .map(|i| (r[i] - mean) * (r[i + lag] - mean))
+                .sum::<f64>()
+                / (n - lag) as f64;
+            let want = a.powi(lag as i32);
+            // The autocorrelation's standard error here is below 0.01.
+            assert!(
+                (cov / var - want).abs() < 0.03,
+                "τ {tau}, lag {lag}: autocorrelation {} against {want}",
+                cov / var
+            );
+        }
+        let means: Vec<f64> = r
+            .chunks_exact(n_period)
+            .map(|w| w.iter().sum::<f64>() / n_period as f64)
+            .collect();
+        let m = means.iter().sum::<f64>() / means.len() as f64;
+        let var_mean = means.iter().map(|v| (v - m).powi(2)).sum::<f64>() / means.len() as f64;
+        let nf = n_period as f64;
+        let want = sigma2 / (nf * nf)
+            * (nf
+                + 2.0
+                    * (1..n_period)
+                        .map(|k| (nf - k as f64) * a.powi(k as i32))
+                        .sum::<f64>());
+        // 8 000 period means, themselves correlated (a⁵⁰ ≤ 0.37): a relative standard error
+        // below 2.5 %; 10 % is four of them. White noise of the same σ would give σ²/50,
+        // a sixth to a fifteenth of `want`.
+        assert!(
+            (var_mean / want - 1.0).abs() < 0.10,
+            "τ {tau}: variance of the period means {var_mean} against {want}"
+        );
+        assert!(want > 5.0 * sigma2 / nf, "τ {tau}: the mean keeps {want}");
     }
 }
