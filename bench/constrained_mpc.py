@@ -29,19 +29,13 @@ import pathlib
 import subprocess
 import tempfile
 
+from cargo_bins import target_dir
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 SCENE = "scenes/paper/fig05_mpc3.toml"
 PLANT = "scenes/calibrated/paper_rig.toml"
 # The law compared with the explicit one: its name in the table, the key that selects it.
 AGAINST = {"qp": ("QP", "controller.solver=qp"), "nonlinear": ("nonlinear", "controller.prediction=nonlinear")}
-
-
-def target_dir() -> pathlib.Path:
-    meta = subprocess.run(
-        ["cargo", "metadata", "--format-version", "1", "--no-deps", "--offline"],
-        cwd=ROOT, check=True, capture_output=True, text=True,
-    )
-    return pathlib.Path(json.loads(meta.stdout)["target_directory"])
 
 
 def run(cmd: list[str]) -> dict:

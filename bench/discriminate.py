@@ -24,11 +24,11 @@ first (`BALLPLATE_BIN` and `CUSTOM_CONTROLLER_BIN` override them).
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import statistics
-import subprocess
 import sys
+
+from cargo_bins import BALLPLATE, CUSTOM_CONTROLLER, binaries, run_json
 
 # (label, law, scene, metric): the metric is the ISE (x + y), or for a run without set-point
 # steps the steady error (x + y, mm).
@@ -42,19 +42,6 @@ EXPERIMENTS = [
 ]
 
 
-def target_dir() -> str:
-    meta = subprocess.run(["cargo", "metadata", "--format-version", "1", "--no-deps", "--offline"],
-                          check=True, capture_output=True, text=True).stdout
-    return json.loads(meta)["target_directory"]
-
-
-def metrics(cmd: list[str]) -> dict:
-    p = subprocess.run(cmd, capture_output=True, text=True)
-    if p.returncode != 0:
-        raise SystemExit(f"{' '.join(cmd)}: {p.stderr.strip().splitlines()[-1] if p.stderr.strip() else p.returncode}")
-    return json.loads(p.stdout)
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("plants", nargs="+")
@@ -63,17 +50,7 @@ def main() -> None:
     for plant in a.plants:
         if not os.path.isfile(plant):
             raise SystemExit(f"{plant}: no such plant file")
-    target = None
-    bins = {}
-    for kind, var, rel in (("run", "BALLPLATE_BIN", "release/ballplate"),
-                           ("cascade", "CUSTOM_CONTROLLER_BIN", "release/examples/custom_controller")):
-        path = os.environ.get(var)
-        if not path:
-            target = target or target_dir()
-            path = os.path.join(target, rel)
-        if not os.access(path, os.X_OK):
-            raise SystemExit(f"{path}: not built (cargo build --release -p ballplate -p ballplate-lqi --examples)")
-        bins[kind] = path
+    bins = binaries({"run": BALLPLATE, "cascade": CUSTOM_CONTROLLER})
 
     names = [os.path.splitext(os.path.basename(p))[0] for p in a.plants]
     print("| experiment | " + " | ".join(f"`{n}`" for n in names) + " | largest / smallest, noise widths |")
@@ -87,7 +64,7 @@ def main() -> None:
                     cmd = [bins["run"], "run", scene, "--plant", plant, "--seed", str(seed), "--json"]
                 else:
                     cmd = [bins["cascade"], scene, "--law", "cascade", "--plant", plant, "--seed", str(seed), "--json"]
-                m = metrics(cmd)
+                m = run_json(cmd)
                 if m["end"] != "completed":  # a sum over a run cut short says nothing
                     off.append(m["duration_s"])
                     continue

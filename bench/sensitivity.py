@@ -26,41 +26,16 @@ from __future__ import annotations
 
 import argparse
 import itertools
-import json
 import math
 import os
 import statistics
-import subprocess
 import sys
 import tempfile
 
+from cargo_bins import BALLPLATE, CUSTOM_CONTROLLER, binaries, run_json
+
 AXES = ("x", "y")
 FIG05 = "scenes/paper/fig05_mpc3.toml"
-
-
-def binaries() -> dict[str, str]:
-    bins, target = {}, None
-    for kind, var, rel in (("replay", "BALLPLATE_BIN", "release/ballplate"),
-                           ("cascade", "CUSTOM_CONTROLLER_BIN", "release/examples/custom_controller")):
-        path = os.environ.get(var)
-        if not path:
-            if target is None:
-                meta = subprocess.run(["cargo", "metadata", "--format-version", "1", "--no-deps", "--offline"],
-                                      capture_output=True, text=True, check=True)
-                target = json.loads(meta.stdout)["target_directory"]
-            path = os.path.join(target, rel)
-        if not os.access(path, os.X_OK):
-            raise SystemExit(f"{path}: not built (cargo build --release -p ballplate -p ballplate-lqi --examples)")
-        bins[kind] = path
-    return bins
-
-
-def run_json(cmd: list[str]) -> dict:
-    p = subprocess.run(cmd, capture_output=True, text=True)
-    if p.returncode != 0:
-        last = p.stderr.strip().splitlines()[-1] if p.stderr.strip() else f"exit {p.returncode}"
-        raise SystemExit(f"{' '.join(cmd)}: {last}")
-    return json.loads(p.stdout)
 
 
 def replay(bin_: str, plant: str, seed: int, sets: list[str]) -> dict:
@@ -129,7 +104,7 @@ def main() -> None:
     if not os.path.isfile(args.plant):
         raise SystemExit(f"{args.plant}: no such plant file")
     grid = parse_grid(args.grid)
-    bins = binaries()
+    bins = binaries({"replay": BALLPLATE, "cascade": CUSTOM_CONTROLLER})
     print(f"plant: `{args.plant}`; {args.seeds} seeds per cell")
     print()
     print("| " + " | ".join(f"`{k}`" for k, _ in grid) + " | Table 3 ISE \\|log error\\| | Table 4 flags right "
