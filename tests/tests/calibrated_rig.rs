@@ -2,7 +2,7 @@
 //! fitted on Tables 3 and 4 with two swarm seeds, and `paper_tables_wide_bounds.toml`, the
 //! same refitted with its pinned bounds widened, and `paper_table3.toml` with the
 //! model-selection fits beside it (`paper_table3_dead_time`, `_gain`, `_servo_speed`, `_panel`,
-//! `_servo_loop`, `_slow_noise`), fitted on Table 3 alone, with their reports) are what the code
+//! `_servo_loop`, `_slow_noise`, `_combined`), fitted on Table 3 alone, with their reports) are what the code
 //! measures: every observation of a report, re-measured on the paper scenes with the committed
 //! plant, gives the report's value, and so do its claims. A change of physics that moves a
 //! calibrated rig fails here until the calibration is run again.
@@ -24,6 +24,7 @@ fn the_committed_calibration_reports_are_what_the_code_measures() {
         "paper_table3_panel",
         "paper_table3_servo_loop",
         "paper_table3_slow_noise",
+        "paper_table3_combined",
         "paper_tables_wide_bounds",
     ] {
         check_report(name);
