@@ -11,6 +11,7 @@
 //! method = "swarm"          # or "cmaes" (see `Method`)
 //! particles = 24            # candidates per generation: swarm size, or CMA-ES's population
 //! iterations = 30           # generations after the initial one
+//! weights = "active"        # CMA-ES only: or "positive" (see `Weights`)
 //!
 //! [[fit]]
 //! key = "plant.ball.viscous_rolling_s"   # a plant.* scene key; `name[i]` fits one component
@@ -139,6 +140,9 @@ struct RawOptimiser {
     /// already near the fit.
     #[schemars(extend("x-unit" = "1", "exclusiveMinimum" = 0, "maximum" = 1))]
     step: f64,
+    /// CMA-ES only: how a generation's ranked candidates weigh in its update (see
+    /// `Weights`). Default `active`.
+    weights: Weights,
 }
 
 impl Default for RawOptimiser {
@@ -149,6 +153,7 @@ impl Default for RawOptimiser {
             iterations: 30,
             start: None,
             step: super::optimise::CMAES_START_STEP,
+            weights: Weights::Active,
         }
     }
 }
@@ -169,6 +174,25 @@ pub enum Method {
     Swarm,
     #[allow(missing_docs)]
     Cmaes,
+}
+
+/// How CMA-ES weighs a generation's candidates, ranked by their objective, in its update.
+///
+/// `active`: the `cmaes` crate's default, active CMA-ES (Jastrebski & Arnold 2006): the best
+/// half pull the mean and the covariance toward them, the worst half push the covariance away,
+/// each by its rank, so every candidate's rank counts and each must be evaluated to the end.
+/// `positive`: standard CMA-ES (Hansen's tutorial, 2016): only the best half count, and the
+/// search ends on its generation count or its step size, never on the spread of the
+/// objective's values; a candidate whose runs so far already cost more than the
+/// half's worst cannot change the search, and its remaining runs are skipped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, JsonSchema, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Weights {
+    // (No doc comments on the variants: the schema then lists them as one `enum`.)
+    #[allow(missing_docs)]
+    Active,
+    #[allow(missing_docs)]
+    Positive,
 }
 
 /// One fitted key and its bounds.
@@ -357,6 +381,11 @@ pub struct Calibration {
     pub start: Option<Vec<f64>>,
     /// CMA-ES's first step, as a share of each range.
     pub step: f64,
+    /// CMA-ES's weights.
+    pub weights: Weights,
+    /// Skip the runs that cannot change the search ([`crate::generation`]); not read from
+    /// the file (true), it changes no value: turned off only to show that it does not.
+    pub prune: bool,
     /// Panel-noise seeds each candidate runs on ([`super::objective`]).
     pub seeds: usize,
     /// The plant keys fitted, with their bounds.
@@ -428,10 +457,11 @@ impl Calibration {
         }
         if raw.optimiser.method != Method::Cmaes
             && (raw.optimiser.start.is_some()
-                || raw.optimiser.step != super::optimise::CMAES_START_STEP)
+                || raw.optimiser.step != super::optimise::CMAES_START_STEP
+                || raw.optimiser.weights != Weights::Active)
         {
             return Err(err(
-                "optimiser.start and optimiser.step set CMA-ES's first generation: they need \
+                "optimiser.start, optimiser.step and optimiser.weights set CMA-ES: they need \
                  optimiser.method = \"cmaes\""
                     .into(),
             ));
@@ -451,6 +481,8 @@ impl Calibration {
             iterations: raw.optimiser.iterations,
             start: None,
             step: raw.optimiser.step,
+            weights: raw.optimiser.weights,
+            prune: true,
             seeds: raw.objective.seeds,
             fit: Vec::new(),
             scenes: Vec::new(),

@@ -52,6 +52,7 @@
 //! what the calibration predicts, with its spread.
 
 use super::file::{Calibration, Observed};
+use super::journal::{IntervalScores, Journal};
 use super::metric::Measured;
 use super::objective::{self, Rig, Sims};
 use rayon::prelude::*;
@@ -189,38 +190,67 @@ pub struct Assessment {
 }
 
 /// The intervals of every fitted parameter around the fitted `values`, what the plausible
-/// runs predict for every target, and the plausible plants.
+/// runs predict for every target, and the plausible plants. What each plant's runs score is
+/// read from `journal` when it holds it, and kept there when it is computed.
 pub fn intervals(
     cal: &Calibration,
     values: &[f64],
     names: &[String],
     tick: &super::Tick<'_>,
+    journal: &Journal,
 ) -> Result<Assessment, String> {
     let k = seeds(cal);
     let grid_value = |i: usize, g: usize| cal.fit[i].at_fraction(g as f64 / (GRID - 1) as f64);
-    let run = |x: &[f64]| -> Result<Sims, String> {
-        tick()?;
-        objective::simulate(cal, x, k)
+    // The fit's runs stand in for the pseudo-rigs of every plant's scores: run when the first
+    // plant the journal does not hold needs them.
+    let at_fit: std::sync::OnceLock<Sims> = std::sync::OnceLock::new();
+    let at_fit_lock = std::sync::Mutex::new(());
+    let fit_runs = || -> Result<&Sims, String> {
+        if let Some(s) = at_fit.get() {
+            return Ok(s);
+        }
+        let _only_one = at_fit_lock
+            .lock()
+            .map_err(|_| "the intervals' lock is poisoned")?;
+        if let Some(s) = at_fit.get() {
+            return Ok(s);
+        }
+        let s = objective::simulate(cal, values, k)?;
+        Ok(at_fit.get_or_init(|| s))
     };
-    let at_fit = run(values)?;
+    let scored = |x: &[f64]| -> Result<IntervalScores, String> {
+        tick()?;
+        if let Some(s) = journal.interval_scores(x) {
+            return Ok(s);
+        }
+        let fit = fit_runs()?;
+        let s = if x == values {
+            scores(cal, fit, fit, k)
+        } else {
+            scores(cal, &objective::simulate(cal, x, k)?, fit, k)
+        };
+        journal.keep_interval_scores(x, &s)?;
+        Ok(s)
+    };
+    let at_fit_scores = scored(values)?;
     // The coarse grid first: every other value of the profile's grid, both bounds among them.
     let mut points: Vec<(usize, usize)> = (0..cal.fit.len())
         .flat_map(|i| (0..GRID).step_by(2).map(move |g| (i, g)))
         .collect();
-    let profile_runs = |points: &[(usize, usize)]| -> Result<Vec<Sims>, String> {
+    let profile_runs = |points: &[(usize, usize)]| -> Result<Vec<IntervalScores>, String> {
         points
             .par_iter()
             .map(|&(i, g)| {
                 let mut x = values.to_vec();
                 x[i] = grid_value(i, g);
-                run(&x)
+                scored(&x)
             })
             .collect()
     };
     let mut grid = profile_runs(&points)?;
     // Then the fine grid's values between neighbours that the coarse profile judges
     // differently (one accepted, one rejected): only there does the finer step move an end.
-    let first = judge(cal, &grid, &at_fit, k);
+    let first = judge(&grid, &at_fit_scores, k);
     let refine: Vec<(usize, usize)> = (0..cal.fit.len())
         .flat_map(|i| {
             let profile = profile_of(i, &points, values[i], grid_value, grid.len());
@@ -247,9 +277,10 @@ pub fn intervals(
         min,
         threshold,
         misfit,
-    } = judge(cal, &grid, &at_fit, k);
+    } = judge(&grid, &at_fit_scores, k);
     let fit_index = grid.len();
-    let candidates: Vec<&Sims> = grid.iter().chain(std::iter::once(&at_fit)).collect();
+    let candidates: Vec<&IntervalScores> =
+        grid.iter().chain(std::iter::once(&at_fit_scores)).collect();
     // Indices into `candidates`, the fit first.
     let mut plausible: Vec<usize> = vec![fit_index];
     let intervals = cal
@@ -288,7 +319,7 @@ pub fn intervals(
         .map(|(t, target)| {
             let measured: Vec<Measured> = plausible
                 .iter()
-                .flat_map(|&c| candidates[c].measured(cal, t))
+                .flat_map(|&c| candidates[c].measured[t].iter().copied())
                 .collect();
             Prediction::of(&measured, Some(target.observed))
         })
@@ -310,6 +341,24 @@ pub fn intervals(
         plausible,
         evaluations: candidates.len(),
     })
+}
+
+/// What the intervals read off a plant's runs `s` on the `k` seeds: its objective against the
+/// rig, against each pseudo-rig (the fit's runs `fit` on seed p, scored on the other seeds),
+/// and every target as measured on every seed.
+fn scores(cal: &Calibration, s: &Sims, fit: &Sims, k: usize) -> IntervalScores {
+    IntervalScores {
+        rig: objective::objective_over(cal, s, 0..k, Rig::File),
+        pseudo: (0..k)
+            .into_par_iter()
+            .map(|p| {
+                objective::objective_over(cal, s, (0..k).filter(|&q| q != p), Rig::Pseudo(fit, p))
+            })
+            .collect(),
+        measured: (0..cal.targets.len())
+            .map(|t| s.measured(cal, t).collect())
+            .collect(),
+    }
 }
 
 /// Parameter `i`'s profile: (value, index of its runs) for every evaluated grid value of `i`
@@ -341,36 +390,22 @@ struct Judged {
     misfit: f64,
 }
 
-fn judge(cal: &Calibration, grid: &[Sims], at_fit: &Sims, k: usize) -> Judged {
-    let candidates: Vec<&Sims> = grid.iter().chain(std::iter::once(at_fit)).collect();
+fn judge(grid: &[IntervalScores], at_fit: &IntervalScores, k: usize) -> Judged {
+    let candidates: Vec<&IntervalScores> = grid.iter().chain(std::iter::once(at_fit)).collect();
     let fit_index = candidates.len() - 1;
-    let rig: Vec<f64> = candidates
-        .par_iter()
-        .map(|s| objective::objective_over(cal, s, 0..k, Rig::File))
-        .collect();
+    let rig: Vec<f64> = candidates.iter().map(|s| s.rig).collect();
     let min = rig.iter().copied().fold(f64::INFINITY, f64::min);
     // Pseudo-rig p: the fit's run on seed p, every candidate scored on the other seeds. Its
     // rise at its own truth is over the best of all candidates, as the rig's is over the best
     // plant the fit found in all the parameters at once.
     let pseudo: Vec<(f64, f64)> = (0..k)
-        .into_par_iter()
         .map(|p| {
-            let j: Vec<f64> = candidates
+            let at_truth = candidates[fit_index].pseudo[p];
+            let best = candidates
                 .iter()
-                .map(|s| {
-                    objective::objective_over(
-                        cal,
-                        s,
-                        (0..k).filter(|&q| q != p),
-                        Rig::Pseudo(at_fit, p),
-                    )
-                })
-                .collect();
-            let at_truth = j[fit_index];
-            (
-                at_truth,
-                at_truth - j.iter().copied().fold(f64::INFINITY, f64::min),
-            )
+                .map(|s| s.pseudo[p])
+                .fold(f64::INFINITY, f64::min);
+            (at_truth, at_truth - best)
         })
         .collect();
     let noise_floor = pseudo.iter().map(|(j, _)| j).sum::<f64>() / k as f64;

@@ -17,7 +17,9 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod file;
+pub mod generation;
 pub mod interval;
+pub mod journal;
 pub mod metric;
 pub mod objective;
 mod optimise;
@@ -27,14 +29,14 @@ pub mod schema;
 pub mod suggest;
 pub mod trajectory;
 
-pub use file::{Calibration, FitParam, Method, Observed, Target, Trajectory};
+pub use file::{Calibration, FitParam, Method, Observed, Target, Trajectory, Weights};
 pub use interval::Interval;
+pub use journal::Journal;
 pub use objective::Evaluation;
 pub use optimise::{Progress, STOPPED};
 
 use optimise::Problem;
 use rayon::prelude::*;
-use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// Fraction of a parameter's range by which the profile steps away from the best point.
@@ -69,6 +71,10 @@ pub struct Fit {
     pub objective: f64,
     /// Objective evaluations of the search and the profile.
     pub evaluations: usize,
+    /// Search evaluations decided before their last run ([`generation`]).
+    pub pruned: usize,
+    /// Runs those skipped.
+    pub skipped_runs: usize,
     /// The evaluation at the fitted values.
     pub best: Evaluation,
     /// How the objective changes around the fit, per parameter.
@@ -106,39 +112,41 @@ pub fn assessment_evaluations(cal: &Calibration) -> usize {
 }
 
 /// Fits `cal` with its search seeded by `seed`, on `jobs` threads (default: one per core);
-/// `progress` hears of every evaluation.
+/// `progress` hears of every generation.
 pub fn calibrate(
     cal: &Calibration,
     seed: u64,
     jobs: Option<usize>,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<Fit, String> {
-    calibrate_until(cal, seed, jobs, progress, None)
+    calibrate_until(cal, seed, jobs, progress, None, &Journal::in_memory())
 }
 
 /// [`calibrate`] that ends early, with the error [`STOPPED`], once `stop` is raised (Ctrl-C):
-/// the evaluations in flight finish, no new one starts, and nothing is returned to write.
+/// the runs in flight finish, no new one starts, and nothing is returned to write. Every
+/// value computed is kept in `journal`, and every value it already holds is read from it, so
+/// a calibration stopped (or killed) with a journal file goes on where it was, to the same fit.
 pub fn calibrate_until(
     cal: &Calibration,
     seed: u64,
     jobs: Option<usize>,
     progress: &(dyn Fn(Progress) + Sync),
     stop: Option<&AtomicBool>,
+    journal: &Journal,
 ) -> Result<Fit, String> {
     let pool = worker_pool(jobs)?;
     let planned = planned_evaluations(cal);
-    let problem = Problem {
-        cal,
-        evaluations: AtomicUsize::new(0),
-        planned,
-        best: Mutex::new(f64::INFINITY),
-        progress,
-        stop,
-    };
+    let problem = Problem::new(cal, journal, planned, progress, stop);
     pool.install(|| {
-        let (values, best, searched) = optimise::search(problem, seed)?;
+        let (values, best, problem) = optimise::search(problem, seed)?;
+        let searched = problem.evaluations.load(Ordering::Relaxed);
+        let pruned = problem.pruned.load(Ordering::Relaxed);
+        let skipped_runs = problem.skipped_runs.load(Ordering::Relaxed);
         let tick = ticker(planned, searched, best, progress, stop);
-        assess_values(cal, values, Some(searched), seed, &tick)
+        let mut fit = assess_values(cal, values, Some(searched), seed, &tick, journal)?;
+        fit.pruned = pruned;
+        fit.skipped_runs = skipped_runs;
+        Ok(fit)
     })
 }
 
@@ -152,15 +160,12 @@ pub fn search(
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<(Vec<f64>, f64, usize), String> {
     let pool = worker_pool(jobs)?;
-    let problem = Problem {
-        cal,
-        evaluations: AtomicUsize::new(0),
-        planned: search_evaluations(cal),
-        best: Mutex::new(f64::INFINITY),
-        progress,
-        stop: None,
-    };
-    pool.install(|| optimise::search(problem, seed))
+    let journal = Journal::in_memory();
+    let problem = Problem::new(cal, &journal, search_evaluations(cal), progress, None);
+    pool.install(|| {
+        let (values, best, problem) = optimise::search(problem, seed)?;
+        Ok((values, best, problem.evaluations.load(Ordering::Relaxed)))
+    })
 }
 
 /// The assessment's [`Tick`]: counts each evaluation on the progress bar (after `done` of
@@ -179,7 +184,10 @@ fn ticker<'a>(
         }
         let evaluations = done.fetch_add(1, Ordering::Relaxed) + 1;
         progress(Progress {
+            generation: 0,
             evaluations,
+            pruned: 0,
+            skipped_runs: 0,
             planned,
             best,
         });
@@ -191,17 +199,19 @@ fn ticker<'a>(
 /// search: the evaluation there and the profile around it. Re-measures a committed calibration
 /// on today's physics.
 pub fn assess(cal: &Calibration, values: Vec<f64>, jobs: Option<usize>) -> Result<Fit, String> {
-    assess_until(cal, values, jobs, &|_| {}, None)
+    assess_until(cal, values, jobs, &|_| {}, None, &Journal::in_memory())
 }
 
 /// [`assess`] with `progress` hearing of every evaluation, ending early with the error
-/// [`STOPPED`] once `stop` is raised (Ctrl-C), as [`calibrate_until`] does.
+/// [`STOPPED`] once `stop` is raised (Ctrl-C), and keeping its values in `journal`, as
+/// [`calibrate_until`] does.
 pub fn assess_until(
     cal: &Calibration,
     values: Vec<f64>,
     jobs: Option<usize>,
     progress: &(dyn Fn(Progress) + Sync),
     stop: Option<&AtomicBool>,
+    journal: &Journal,
 ) -> Result<Fit, String> {
     if values.len() != cal.fit.len() {
         return Err(format!(
@@ -212,7 +222,7 @@ pub fn assess_until(
     }
     let pool = worker_pool(jobs)?;
     let tick = ticker(assessment_evaluations(cal), 0, f64::NAN, progress, stop);
-    pool.install(|| assess_values(cal, values, None, 0, &tick))
+    pool.install(|| assess_values(cal, values, None, 0, &tick, journal))
 }
 
 /// The evaluations' pool: `jobs` threads, default one per core.
@@ -259,16 +269,28 @@ pub fn values_in(
         .collect()
 }
 
+/// The values a plant file (as `calibrate` writes one, `--at`) gives the fitted keys of
+/// `cal`, or a one-line error naming the file.
+pub fn values_in_plant_file(
+    cal: &Calibration,
+    plant: &std::path::Path,
+) -> Result<Vec<f64>, String> {
+    let overrides = ballplate_lab::overrides::load_plant_file(plant).map_err(|e| e.0)?;
+    values_in(cal, &overrides).map_err(|e| format!("{}: {e}", plant.display()))
+}
+
 /// Called before each evaluation of the assessment: counts it, or refuses it (a stop).
 pub type Tick<'a> = dyn Fn() -> Result<(), String> + Sync + 'a;
 
-/// The evaluation at `values` and the profile around it.
+/// The evaluation at `values` and the profile around it. The evaluation at the fit is run
+/// anew (the report reads its runs); every other value comes from `journal` when it has it.
 fn assess_values(
     cal: &Calibration,
     values: Vec<f64>,
     searched: Option<usize>,
     seed: u64,
     tick: &Tick<'_>,
+    journal: &Journal,
 ) -> Result<Fit, String> {
     tick()?;
     let best = objective::evaluate(cal, &values)?;
@@ -286,7 +308,7 @@ fn assess_values(
             let mut x = values.clone();
             x[i] = v.clamp(f.min, f.max);
             tick()?;
-            objective::evaluate(cal, &x).map(|e| Some(e.objective))
+            generation::objective(cal, &x, journal, &|| Ok(())).map(Some)
         })
         .collect::<Result<_, String>>()?;
     let f0 = best.objective;
@@ -296,7 +318,7 @@ fn assess_values(
         predictions,
         plausible,
         evaluations: interval_evaluations,
-    } = interval::intervals(cal, &values, &names, tick)?;
+    } = interval::intervals(cal, &values, &names, tick, journal)?;
     if !cal.predictions.is_empty() {
         tick()?;
     }
@@ -334,6 +356,8 @@ fn assess_values(
             + 1
             + side.iter().filter(|s| s.is_some()).count()
             + interval_evaluations,
+        pruned: 0,
+        skipped_runs: 0,
         best,
         sensitivity,
         intervals,

@@ -117,9 +117,8 @@ impl Sims {
     }
 }
 
-/// Runs every scene the observations of `cal` need on the plant `x`, on `seeds` panel-noise
-/// seeds (seed k: the scene's or trajectory's own + k).
-pub fn simulate(cal: &Calibration, x: &[f64], seeds: usize) -> Result<Sims, String> {
+/// The (scene, trajectory seed) pairs one seed of an evaluation runs, in order.
+fn needed_runs(cal: &Calibration) -> Vec<(usize, Option<u64>)> {
     let mut needed: Vec<(usize, Option<u64>)> = Vec::new();
     for t in &cal.targets {
         if !needed.contains(&(t.scene, None)) {
@@ -131,6 +130,38 @@ pub fn simulate(cal: &Calibration, x: &[f64], seeds: usize) -> Result<Sims, Stri
             needed.push((t.scene, t.seed));
         }
     }
+    needed
+}
+
+/// Runs of one plant on one seed: every scene the observations need.
+pub fn runs_per_seed(cal: &Calibration) -> usize {
+    needed_runs(cal).len()
+}
+
+/// Runs every scene the observations of `cal` need on the plant `x`, on `seeds` panel-noise
+/// seeds (seed k: the scene's or trajectory's own + k).
+pub fn simulate(cal: &Calibration, x: &[f64], seeds: usize) -> Result<Sims, String> {
+    simulate_seeds(cal, x, 0..seeds)
+}
+
+/// Jₖ of plant `x`, for a file without trajectories: its metric targets on seed k alone. Each
+/// is what [`evaluation_of`] and [`objective_over`] compute for seed k from the runs of every
+/// seed, bit for bit (a metric target's cost reads its own seed's run only), and is ≥ 0.
+pub fn seed_objective(cal: &Calibration, x: &[f64], k: usize) -> Result<f64, String> {
+    debug_assert!(cal.trajectories.is_empty());
+    let sims = simulate_seeds(cal, x, k..k + 1)?;
+    Ok(score(cal, &sims, 0, &[0], Rig::File).objective)
+}
+
+/// [`simulate`] on the seeds `seeds` (the first of them is index 0 of the runs).
+fn simulate_seeds(
+    cal: &Calibration,
+    x: &[f64],
+    seeds: std::ops::Range<usize>,
+) -> Result<Sims, String> {
+    let needed = needed_runs(cal);
+    let first_seed = seeds.start;
+    let seeds = seeds.len();
     let scenes: Vec<ballplate_lab::scene::Scene> = needed
         .iter()
         .map(|&(i, _)| cal.scene_with(i, x).map_err(|e| e.0))
@@ -157,7 +188,7 @@ pub fn simulate(cal: &Calibration, x: &[f64], seeds: usize) -> Result<Sims, Stri
             let seed_k = sims.needed[j]
                 .1
                 .unwrap_or(scene.seed)
-                .wrapping_add(k as u64);
+                .wrapping_add((first_seed + k) as u64);
             runner::run(scene, Some(seed_k)).map_err(|e| format!("{}: {e}", scene.name))
         })
         .collect::<Result<_, String>>()?;

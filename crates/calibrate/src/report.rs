@@ -99,6 +99,11 @@ pub struct Report {
     pub searched: bool,
     /// Objective evaluations of the search and the profile.
     pub evaluations: usize,
+    /// Search evaluations decided before their last run: their value could no longer change
+    /// the search ([`crate::generation`]).
+    pub pruned: usize,
+    /// Runs those skipped.
+    pub skipped_runs: usize,
     /// The objective at the fit.
     pub objective: f64,
     /// Panel-noise seeds each evaluation ran on.
@@ -322,6 +327,8 @@ impl Report {
             seed: fit.seed,
             searched: fit.searched,
             evaluations: fit.evaluations,
+            pruned: fit.pruned,
+            skipped_runs: fit.skipped_runs,
             objective: fit.objective,
             seeds: cal.seeds,
             objective_spread: fit.best.spread(),
@@ -382,14 +389,17 @@ impl Report {
         if self.searched {
             let _ = writeln!(
                 s,
-                "{} seed {}, {} objective evaluations, objective at the fit **{:.4}** \
-                 (weighted mean cost per observation: a factor e off or a wrong flag costs 1).\n",
+                "{} seed {}, {} objective evaluations ({} decided early, {} runs skipped), \
+                 objective at the fit **{:.4}** (weighted mean cost per observation: a factor e \
+                 off or a wrong flag costs 1).\n",
                 match self.method {
                     super::file::Method::Swarm => "Particle swarm,",
                     super::file::Method::Cmaes => "CMA-ES,",
                 },
                 self.seed,
                 self.evaluations,
+                self.pruned,
+                self.skipped_runs,
                 self.objective
             );
             self.write_noise(&mut s);

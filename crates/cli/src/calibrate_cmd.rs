@@ -1,7 +1,11 @@
-//! `ballplate calibrate <calib.toml> [--out DIR] [--jobs N] [--seed N] [--at PLANT] [--json]`:
-//! fits one plant to a rig's observations (or, with `--at`, reports at given values) and writes `DIR/plant.toml` (a scene fragment for `--plant`),
-//! `DIR/report.md` and `DIR/report.json`. Ctrl-C or SIGTERM stops the search once the
-//! evaluations in flight end, and nothing is written (`interrupt.rs`).
+//! `ballplate calibrate <calib.toml> [--out DIR] [--jobs N] [--seed N] [--at PLANT] [--fresh]
+//! [--json]`: fits one plant to a rig's observations (or, with `--at`, reports at given values)
+//! and writes `DIR/plant.toml` (a scene fragment for `--plant`), `DIR/report.md` and
+//! `DIR/report.json`. Every value computed goes to the journal `DIR/calibration.journal.jsonl`
+//! as it comes; Ctrl-C or SIGTERM stops the calibration once the runs in flight end (a kill
+//! stops it at once), no report is written, and the same command goes on from the journal to
+//! the report an uninterrupted calibration writes, byte for byte (`--fresh` starts over). The
+//! journal is removed once the report is written.
 
 use crate::output::ready_dir;
 use crate::{Failure, interrupt};
@@ -21,6 +25,7 @@ pub struct Options<'a> {
     pub at: Option<&'a Path>,
     pub json: bool,
     pub suggest: bool,
+    pub fresh: bool,
 }
 
 pub fn run(path: &Path, options: Options<'_>, base: &[Override]) -> Result<(), Failure> {
@@ -31,6 +36,7 @@ pub fn run(path: &Path, options: Options<'_>, base: &[Override]) -> Result<(), F
         at,
         json,
         suggest,
+        fresh,
     } = options;
     let cal = Calibration::load(path, base).map_err(|e| Failure::input(e.0))?;
     if suggest && cal.candidates.is_empty() {
@@ -42,6 +48,33 @@ pub fn run(path: &Path, options: Options<'_>, base: &[Override]) -> Result<(), F
     // Refuse an unusable output folder (unwritable, full) before any physics runs.
     ready_dir(out)?;
 
+    let at_values = match at {
+        Some(plant) => Some(calibrate::values_in_plant_file(&cal, plant).map_err(Failure::input)?),
+        None => None,
+    };
+    let journal_path = out.join(calibrate::journal::FILE_NAME);
+    let journal = calibrate::Journal::open_in(
+        out,
+        &cal,
+        seed,
+        at_values.as_deref(),
+        ballplate_lab::sweep::journal::this_build(),
+        fresh,
+    )
+    .map_err(Failure::input)?;
+    if journal.resumed > 0 {
+        eprintln!(
+            "calibrate: going on from {} ({} values kept{})",
+            journal_path.display(),
+            journal.resumed,
+            if journal.dropped > 0 {
+                format!(", {} cut short and dropped", journal.dropped)
+            } else {
+                String::new()
+            }
+        );
+    }
+
     let planned = match at {
         Some(_) => calibrate::assessment_evaluations(&cal),
         None => calibrate::planned_evaluations(&cal),
@@ -49,40 +82,66 @@ pub fn run(path: &Path, options: Options<'_>, base: &[Override]) -> Result<(), F
     let bar = ProgressBar::new(planned as u64);
     bar.set_style(
         ProgressStyle::with_template(
-            "{bar:30} {pos}/{len} evaluations, best objective {msg} [{elapsed_precise}, eta {eta}]",
+            "{bar:30} {pos}/{len} evaluations, {msg} [{elapsed_precise}, eta {eta}]",
         )
         .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let started = Instant::now();
-    // Without a terminal the bar is hidden: a line every 5 % instead, for logs.
+    // Without a terminal the bar is hidden: a line every generation (or 5 % of the
+    // assessment) instead, for logs.
     let quiet_bar = !std::io::stderr().is_terminal();
     let step = (planned / 20).max(1);
+    let last_line = std::sync::atomic::AtomicUsize::new(0);
     let progress = |p: Progress| {
+        let phase = if p.generation > 0 {
+            format!("generation {}", p.generation)
+        } else {
+            "profile".to_string()
+        };
         bar.set_position(p.evaluations as u64);
-        bar.set_message(format!("{:.4}", p.best));
-        if quiet_bar && p.evaluations.is_multiple_of(step) {
+        bar.set_message(format!(
+            "{phase}, {} decided early ({} runs skipped), best objective {:.4}",
+            p.pruned, p.skipped_runs, p.best
+        ));
+        let last = last_line.load(std::sync::atomic::Ordering::Relaxed);
+        if quiet_bar && (p.generation > 0 || p.evaluations >= last + step) {
+            last_line.store(p.evaluations, std::sync::atomic::Ordering::Relaxed);
+            let s = started.elapsed().as_secs_f64();
+            let eta =
+                s / p.evaluations.max(1) as f64 * p.planned.saturating_sub(p.evaluations) as f64;
             eprintln!(
-                "calibrate: {}/{} evaluations, best objective {:.4}, {:.0} s",
-                p.evaluations,
-                p.planned,
-                p.best,
-                started.elapsed().as_secs_f64()
+                "calibrate: {phase}, {}/{} evaluations ({} decided early, {} runs skipped), \
+                 best objective {:.4}, {s:.0} s, eta {eta:.0} s",
+                p.evaluations, p.planned, p.pruned, p.skipped_runs, p.best,
             );
         }
     };
-    let fit = match at {
-        Some(plant) => {
-            let overrides = ballplate_lab::overrides::load_plant_file(plant)
-                .map_err(|e| Failure::input(e.0))?;
-            let values = calibrate::values_in(&cal, &overrides)
-                .map_err(|e| Failure::input(format!("{}: {e}", plant.display())))?;
-            calibrate::assess_until(&cal, values, jobs, &progress, Some(&interrupt::STOP))
-        }
-        None => calibrate::calibrate_until(&cal, seed, jobs, &progress, Some(&interrupt::STOP)),
+    let fit = match at_values {
+        Some(values) => calibrate::assess_until(
+            &cal,
+            values,
+            jobs,
+            &progress,
+            Some(&interrupt::STOP),
+            &journal,
+        ),
+        None => calibrate::calibrate_until(
+            &cal,
+            seed,
+            jobs,
+            &progress,
+            Some(&interrupt::STOP),
+            &journal,
+        ),
     }
     .map_err(|e| {
+        bar.finish_and_clear();
         if interrupt::requested() {
-            interrupt::failure(format!("{}: nothing written", path.display()))
+            interrupt::failure(format!(
+                "{}: stopped, no report written; {} keeps what was computed: the same command goes on from there",
+                path.display(),
+                journal_path.display()
+            ))
         } else {
             Failure::other(format!("{}: {e}", path.display()))
         }
@@ -98,12 +157,14 @@ pub fn run(path: &Path, options: Options<'_>, base: &[Override]) -> Result<(), F
     // still writes nothing.
     if interrupt::requested() {
         return Err(interrupt::failure(format!(
-            "{}: nothing written",
-            path.display()
+            "{}: stopped, no report written; {} keeps what was computed: the same command goes on from there",
+            path.display(),
+            journal_path.display()
         )));
     }
 
     report.write(out).map_err(Failure::from)?;
+    journal.remove().map_err(Failure::other)?;
     let mut obj = report.to_json().map_err(Failure::from)?;
     if json {
         obj["wall_s"] = json!(wall_s);
@@ -111,10 +172,12 @@ pub fn run(path: &Path, options: Options<'_>, base: &[Override]) -> Result<(), F
         println!("{}", serde_json::to_string_pretty(&obj).unwrap_or_default());
     } else {
         println!(
-            "{}: objective {:.4} after {} evaluations in {:.0} s",
+            "{}: objective {:.4} after {} evaluations ({} decided early, {} runs skipped) in {:.0} s",
             path.display(),
             report.objective,
             report.evaluations,
+            report.pruned,
+            report.skipped_runs,
             wall_s
         );
         for p in &report.parameters {

@@ -240,6 +240,10 @@ enum Command {
         /// 90 % interval (the next run to make on the rig).
         #[arg(long)]
         suggest: bool,
+        /// Start over: discard the journal an interrupted calibration left in --out (without
+        /// it, the calibration goes on from where that one stopped).
+        #[arg(long)]
+        fresh: bool,
         #[arg(long)]
         json: bool,
         #[command(flatten)]
@@ -465,6 +469,7 @@ fn main() -> ExitCode {
             seed,
             at,
             suggest,
+            fresh,
             json,
             lab,
         } => lab.overrides().and_then(|o| {
@@ -475,6 +480,7 @@ fn main() -> ExitCode {
                 at: at.as_deref(),
                 json,
                 suggest,
+                fresh,
             };
             calibrate_cmd::run(&calibration, options, &o)
         }),

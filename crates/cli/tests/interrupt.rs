@@ -1,6 +1,6 @@
 //! Stopped half way by SIGINT or SIGTERM, `replay` and `run` keep every finished output whole,
 //! leave no partial file, say in one line what was kept and exit with 128 + the signal
-//! (`calibrate` writes nothing); an
+//! (`calibrate` writes no report, only its journal; its resume is in `calibrate_resume.rs`); an
 //! output place that cannot be written is refused before any physics runs. (The sweep's stop
 //! and resume is in `sweep.rs`.)
 #![cfg(unix)]
@@ -216,9 +216,10 @@ fn run_stopped_by_sigterm_writes_nothing_and_says_where_it_stopped() {
 
 /// `ballplate calibrate` of `cal` (next to `scene`, a scene file's text) on one job, with
 /// `--at` a plant file when `at` is set, stopped by SIGINT once its handler is installed: exit
-/// 130, one line saying nothing was written, no output at all.
+/// 130, one line saying no report was written and where the journal is, and no output but the
+/// journal.
 #[cfg(target_os = "linux")]
-fn calibrate_stopped_writes_nothing(name: &str, scene: &str, cal: &str, at: bool) {
+fn calibrate_stopped_writes_no_report(name: &str, scene: &str, cal: &str, at: bool) {
     let dir = scratch(name);
     std::fs::write(dir.join("scene.toml"), scene).unwrap();
     std::fs::write(
@@ -250,18 +251,21 @@ fn calibrate_stopped_writes_nothing(name: &str, scene: &str, cal: &str, at: bool
     let result = child.wait_with_output().unwrap();
     assert_eq!(result.status.code(), Some(130));
     let line = interrupted_line(&result);
-    assert!(line.contains("nothing written"), "{line}");
+    assert!(
+        line.contains("no report written") && line.contains("calibration.journal.jsonl"),
+        "{line}"
+    );
     assert!(result.stdout.is_empty(), "{line}");
-    assert_eq!(names(&out), Vec::<String>::new());
+    assert_eq!(names(&out), ["calibration.journal.jsonl"]);
 }
 
 const ONE_FIT: &str = "[[fit]]\nkey = \"plant.ball.viscous_rolling_s\"\nmin = 0.0\nmax = 1.0\n[[target]]\nscene = \"scene.toml\"\nmetric = \"ise.x\"\nvalue = 100.0\n";
 
 #[cfg(target_os = "linux")]
 #[test]
-fn calibrate_stopped_by_sigint_writes_nothing() {
+fn calibrate_stopped_by_sigint_writes_no_report() {
     // 8 particles for 20 iterations of a 20 s run: minutes of physics.
-    calibrate_stopped_writes_nothing(
+    calibrate_stopped_writes_no_report(
         "int-cal",
         "duration_s = 20.0\n[controller]\npreset = \"lqr2\"\n",
         &format!("[optimiser]\nparticles = 8\niterations = 20\n{ONE_FIT}"),
@@ -271,9 +275,9 @@ fn calibrate_stopped_by_sigint_writes_nothing() {
 
 #[cfg(target_os = "linux")]
 #[test]
-fn calibrate_at_given_values_stopped_by_sigint_writes_nothing() {
+fn calibrate_at_given_values_stopped_by_sigint_writes_no_report() {
     // No search: the assessment alone, 17 plants on 4 noise seeds of a 60 s run.
-    calibrate_stopped_writes_nothing(
+    calibrate_stopped_writes_no_report(
         "int-cal-at",
         "duration_s = 60.0\n[controller]\npreset = \"lqr2\"\n",
         ONE_FIT,

@@ -378,12 +378,14 @@ pub fn sweep_table<'py>(
 }
 
 /// `ballplate.calibrate(calibration, *, out="out/calibration", jobs=None, seed=0, at=None,
-/// set=None, plant=None)`: fits the calibration file as `ballplate calibrate` does (or, with
-/// `at`, reports at a plant file's values), writes `plant.toml`, `report.md` and
-/// `report.json` into `out` (unless `out` is None) and returns {"json": the object
-/// `calibrate --json` prints, "markdown": the text of `report.md`}.
+/// set=None, plant=None, fresh=False)`: fits the calibration file as `ballplate calibrate`
+/// does (or, with `at`, reports at a plant file's values), writes `plant.toml`, `report.md`
+/// and `report.json` into `out` (unless `out` is None) and returns {"json": the object
+/// `calibrate --json` prints, "markdown": the text of `report.md`}. With `out`, it keeps the
+/// journal there and goes on from an interrupted calibration's, as the command does (`fresh`
+/// starts over).
 #[pyfunction(name = "calibrate")]
-#[pyo3(signature = (calibration, *, out=Some(PathBuf::from("out/calibration")), jobs=None, seed=0, at=None, set=None, plant=None))]
+#[pyo3(signature = (calibration, *, out=Some(PathBuf::from("out/calibration")), jobs=None, seed=0, at=None, set=None, plant=None, fresh=false))]
 #[allow(clippy::too_many_arguments)]
 pub fn calibrate_plant<'py>(
     py: Python<'py>,
@@ -394,31 +396,37 @@ pub fn calibrate_plant<'py>(
     at: Option<PathBuf>,
     set: Option<&Bound<'py, PyAny>>,
     plant: Option<PathBuf>,
+    fresh: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
     let base = lab_overrides(set, plant)?;
     let cal = py
         .detach(|| Calibration::load(&calibration, &base))
         .map_err(|e| PyValueError::new_err(e.0))?;
     let values = match &at {
-        Some(p) => {
-            let ov = ballplate_lab::overrides::load_plant_file(p)
-                .map_err(|e| PyValueError::new_err(e.0))?;
-            Some(
-                calibrate::values_in(&cal, &ov)
-                    .map_err(|e| PyValueError::new_err(format!("{}: {e}", p.display())))?,
-            )
-        }
+        Some(p) => Some(calibrate::values_in_plant_file(&cal, p).map_err(PyValueError::new_err)?),
         None => None,
     };
     // Refuse an unusable output folder before any physics runs.
-    if let Some(dir) = &out {
-        py.detach(|| ballplate_lab::files::ready_dir(dir))
-            .map_err(py_err)?;
-    }
+    let journal = match &out {
+        Some(dir) => {
+            py.detach(|| ballplate_lab::files::ready_dir(dir))
+                .map_err(py_err)?;
+            calibrate::Journal::open_in(
+                dir,
+                &cal,
+                seed,
+                values.as_deref(),
+                this_extension(py)?,
+                fresh,
+            )
+            .map_err(PyValueError::new_err)?
+        }
+        None => calibrate::Journal::in_memory(),
+    };
     let started = Instant::now();
     let fit = with_signals(py, |stop| match values {
-        Some(v) => calibrate::assess_until(&cal, v, jobs, &|_| {}, Some(stop)),
-        None => calibrate::calibrate_until(&cal, seed, jobs, &|_| {}, Some(stop)),
+        Some(v) => calibrate::assess_until(&cal, v, jobs, &|_| {}, Some(stop), &journal),
+        None => calibrate::calibrate_until(&cal, seed, jobs, &|_| {}, Some(stop), &journal),
     })?
     .map_err(|e| PyRuntimeError::new_err(format!("{}: {e}", calibration.display())))?;
     let wall_s = started.elapsed().as_secs_f64();
@@ -428,6 +436,7 @@ pub fn calibrate_plant<'py>(
             if let Some(dir) = &out {
                 report.write(dir)?;
             }
+            journal.remove().map_err(LabError::other)?;
             let mut obj = report.to_json()?;
             obj["wall_s"] = serde_json::json!(wall_s);
             obj["out"] = serde_json::json!(out.as_ref().map(|o| o.display().to_string()));

@@ -263,14 +263,16 @@ class Calibration:
 
 
 def calibrate(calibration, *, out="out/calibration", jobs=None, seed=0, at=None, set=None,
-              plant=None) -> Calibration:
+              plant=None, fresh=False) -> Calibration:
     """Fits a calibration file as ``ballplate calibrate`` does and writes ``OUT/plant.toml``,
     ``OUT/report.md`` and ``OUT/report.json`` (``out=None``: no files).
 
     ``seed``: the search's, swarm or CMA-ES (the same seed gives the same fit). ``at``: a
     plant file; no search, the report at its values of the fitted keys (``--at``). ``jobs``: parallel
     evaluations. ``set``/``plant``: the base lab (``--set``, ``--plant``). Ctrl-C stops the
-    search once the evaluations in flight end and writes nothing.
+    calibration once the runs in flight end and writes no report; with ``out``, the journal
+    ``OUT/calibration.journal.jsonl`` keeps what was computed and the same call goes on from
+    there (``fresh=True`` starts over).
     """
     return Calibration(_ballplate.calibrate(calibration, out=out, jobs=jobs, seed=seed, at=at,
-                                            set=set, plant=plant))
+                                            set=set, plant=plant, fresh=fresh))
