@@ -24,10 +24,15 @@
 //!   per axis, s ← a s + σ √(1 − a²) ξ with a = e^(−Δt/τ) per sample, stationary from the
 //!   first sample: interference slower than the samples, which their mean does not remove.
 //!
+//! - a motion noise (off by default) adds a second Ornstein-Uhlenbeck process per axis whose
+//!   innovation is scaled by the ball's speed, s ← a s + k v √(1 − a²) ξ: it wanders while
+//!   the ball rolls (σ = k v at a steady speed) and dies away at rest, where the slow noise
+//!   is the same at rest as in motion.
+//!
 //! Every draw comes from one seeded PCG generator, a fixed number of draws per sample, so the
-//! same seed gives bit-identical readings whatever happens. The slow noise draws from a second
-//! generator of its own, and only when it is on, so the first stream, and every run without
-//! it, stay as they were.
+//! same seed gives bit-identical readings whatever happens. The slow noise and the motion
+//! noise each draw from a generator of their own, and only when they are on, so the first
+//! stream, and every run without them, stay as they were.
 
 use crate::params::PanelParams;
 use rand::{RngExt, SeedableRng};
@@ -66,9 +71,10 @@ pub struct Panel {
     full: f64,
     rng: Pcg64,
     slow: SlowNoise,
+    motion: SlowNoise,
 }
 
-/// The slow read noise: one Ornstein-Uhlenbeck state per axis [counts].
+/// A slow read noise: one Ornstein-Uhlenbeck state per axis [counts].
 #[derive(Clone, Debug)]
 struct SlowNoise {
     rng: Pcg64,
@@ -78,8 +84,37 @@ struct SlowNoise {
     started: bool,
 }
 
+impl SlowNoise {
+    fn new(seed: u64, sample_interval_s: f64, time_s: f64) -> Self {
+        SlowNoise {
+            rng: Pcg64::seed_from_u64(seed),
+            decay: (-sample_interval_s / time_s).exp(),
+            state: [0.0; 2],
+            started: false,
+        }
+    }
+
+    /// One step with innovation σ `sigma` [counts]; the first draws from the stationary
+    /// distribution of that σ.
+    fn step(&mut self, sigma: f64) -> [f64; 2] {
+        let (keep, fresh) = if self.started {
+            (self.decay, (1.0 - self.decay * self.decay).sqrt())
+        } else {
+            self.started = true;
+            (0.0, 1.0)
+        };
+        for state in &mut self.state {
+            let xi: f64 = self.rng.sample(StandardNormal);
+            *state = keep * *state + sigma * fresh * xi;
+        }
+        self.state
+    }
+}
+
 /// Seed offset of the slow noise's own generator: apart from the first stream's seed.
 const SLOW_NOISE_STREAM: u64 = 0x510e_0015_e5ee_d000;
+/// Seed offset of the motion noise's own generator.
+const MOTION_NOISE_STREAM: u64 = 0x3071_0000_0015_e5ee;
 
 impl Panel {
     /// A panel of `size` [m] = [width along x, height along y], sampled every
@@ -90,12 +125,16 @@ impl Panel {
             size,
             full: f64::from(1u32 << params.adc_bits),
             rng: Pcg64::seed_from_u64(seed),
-            slow: SlowNoise {
-                rng: Pcg64::seed_from_u64(seed ^ SLOW_NOISE_STREAM),
-                decay: (-sample_interval_s / params.slow_noise_time_s).exp(),
-                state: [0.0; 2],
-                started: false,
-            },
+            slow: SlowNoise::new(
+                seed ^ SLOW_NOISE_STREAM,
+                sample_interval_s,
+                params.slow_noise_time_s,
+            ),
+            motion: SlowNoise::new(
+                seed ^ MOTION_NOISE_STREAM,
+                sample_interval_s,
+                params.motion_noise_time_s,
+            ),
         }
     }
 
@@ -105,19 +144,17 @@ impl Panel {
         if sigma <= 0.0 {
             return [0.0; 2];
         }
-        let s = &mut self.slow;
-        let (keep, fresh) = if s.started {
-            (s.decay, (1.0 - s.decay * s.decay).sqrt())
-        } else {
-            // The first sample draws from the stationary distribution.
-            s.started = true;
-            (0.0, 1.0)
-        };
-        for state in &mut s.state {
-            let xi: f64 = s.rng.sample(StandardNormal);
-            *state = keep * *state + sigma * fresh * xi;
+        self.slow.step(sigma)
+    }
+
+    /// The motion noise for this sample at ball speed `speed` [counts], [0, 0] when it is
+    /// off (no draw then).
+    fn motion_noise(&mut self, speed: f64) -> [f64; 2] {
+        let k = self.params.motion_noise_counts_per_m_s;
+        if k <= 0.0 {
+            return [0.0; 2];
         }
-        s.state
+        self.motion.step(k * speed)
     }
 
     /// Where the panel reads a plate-frame position [m] on `axis`: (1 + s) x plus the bow
@@ -158,8 +195,14 @@ impl Panel {
         let noise_y: f64 = self.rng.sample(StandardNormal);
         let wild_x: f64 = self.rng.random();
         let wild_y: f64 = self.rng.random();
-        // A time process: it moves on whatever this sample reads.
+        let speed = if input.speed.is_finite() {
+            input.speed.max(0.0)
+        } else {
+            0.0
+        };
+        // Time processes: they move on whatever this sample reads.
         let slow = self.slow_noise();
+        let motion = self.motion_noise(speed);
 
         let p = &self.params;
         let no_touch = if u_nan < p.nan_fraction {
@@ -174,11 +217,6 @@ impl Panel {
         }
         let marginal = if p.marginal_band_n > 0.0 {
             (1.0 - (input.normal_force - p.touch_threshold_n) / p.marginal_band_n).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        let speed = if input.speed.is_finite() {
-            input.speed.max(0.0)
         } else {
             0.0
         };
@@ -199,10 +237,10 @@ impl Panel {
             ([x as f32, y as f32], ReadingKind::Displaced)
         } else {
             let c = self.counts_of(input.position);
-            let x = (c[0] + p.noise_counts * noise_x + slow[0])
+            let x = (c[0] + p.noise_counts * noise_x + slow[0] + motion[0])
                 .round()
                 .clamp(0.0, max);
-            let y = (c[1] + p.noise_counts * noise_y + slow[1])
+            let y = (c[1] + p.noise_counts * noise_y + slow[1] + motion[1])
                 .round()
                 .clamp(0.0, max);
             ([x as f32, y as f32], ReadingKind::Touch)

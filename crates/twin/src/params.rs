@@ -380,6 +380,24 @@ pub struct PanelParams {
     /// From 1 ms (white at the sampling rate) to 10 s (a drift).
     #[schemars(extend("x-unit" = "s", "minimum" = 0.001, "maximum" = 10))]
     pub slow_noise_time_s: f64,
+    /// Read noise that grows with motion, σ per unit of the ball's speed [counts per m/s]:
+    /// a rolling ball skips on the top film and its contact resistance varies, so the reading
+    /// wanders while it rolls and is clean at rest (§4.1: errors "very rarely" at rest, "quite
+    /// often" while rolling; readings that "bounce" while a ball rolls and settle when it stops,
+    /// as users of such panels report). An Ornstein-Uhlenbeck process per axis whose innovation
+    /// is scaled by the speed, s ← a s + k v √(1 − a²) ξ, correlation time
+    /// `motion_noise_time_s`: at a steady speed v it has σ = k v, and at rest it dies away.
+    /// Default 0 (off). At most 2000: at 0.1 m/s, the paper's rolling speeds, σ would be 200
+    /// counts (16 mm on x) and the mean of 50 independent samples would keep 2.2 mm of it,
+    /// where §4.1 says the mean of n = 50 removes every measurement error.
+    #[schemars(extend("x-unit" = "ADC count s/m", "minimum" = 0, "maximum" = 2000))]
+    pub motion_noise_counts_per_m_s: f64,
+    /// Correlation time of the motion noise [s]. Default 0.002: chosen, a few samples, so
+    /// that the mean of a period's 50 samples removes most of it but the mean of fewer does
+    /// not (§4.1: n = 50 "the smallest one that is able to eliminate all measurement
+    /// errors"). From 0.1 ms (white at the 1 ms samples) to 50 ms (one period).
+    #[schemars(extend("x-unit" = "s", "minimum" = 0.0001, "maximum" = 0.05))]
+    pub motion_noise_time_s: f64,
 }
 
 impl Default for PanelParams {
@@ -400,6 +418,8 @@ impl Default for PanelParams {
             linearity_error: PerAxis::both(0.0),
             slow_noise_counts: 0.0,
             slow_noise_time_s: 0.05,
+            motion_noise_counts_per_m_s: 0.0,
+            motion_noise_time_s: 0.002,
         }
     }
 }
@@ -734,6 +754,20 @@ impl PlantParams {
                 "panel.slow_noise_time_s",
                 "in [0.001, 10] s",
                 a.slow_noise_time_s,
+            ));
+        }
+        if !(0.0..=2000.0).contains(&a.motion_noise_counts_per_m_s) {
+            return Err(err(
+                "panel.motion_noise_counts_per_m_s",
+                "in [0, 2000] counts per m/s",
+                a.motion_noise_counts_per_m_s,
+            ));
+        }
+        if !(0.0001..=0.05).contains(&a.motion_noise_time_s) {
+            return Err(err(
+                "panel.motion_noise_time_s",
+                "in [0.0001, 0.05] s",
+                a.motion_noise_time_s,
             ));
         }
         for axis in 0..2 {

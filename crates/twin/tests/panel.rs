@@ -388,3 +388,90 @@ fn slow_noise_is_an_ornstein_uhlenbeck_process_the_mean_keeps() {
         assert!(want > 5.0 * sigma2 / nf, "τ {tau}: the mean keeps {want}");
     }
 }
+
+/// The motion noise (`panel.motion_noise_counts_per_m_s`, `panel.motion_noise_time_s`) is the
+/// process it is said to be: at a steady speed v, an Ornstein-Uhlenbeck process of σ = k v
+/// (stationary variance (k v)², plus the rounding's 1/12), whose period mean keeps σ²/n² (n + 2
+/// Σ_{j<n} (n − j) aʲ), a = e^(−Δt/τ); at rest it dies away exactly as aⁿ (no innovation), so a
+/// resting ball reads cleanly; and at 0 it is off: every reading as without it, bit for bit.
+#[test]
+fn motion_noise_grows_with_speed_and_dies_away_at_rest() {
+    let mut p = PlantParams::default();
+    p.panel.noise_counts = 0.0;
+    p.panel.rest_dropout_prob = 0.0;
+    p.panel.rest_displaced_prob = 0.0;
+    p.panel.dropout_per_speed = 0.0;
+    p.panel.displaced_per_speed = 0.0;
+    let (dt, k, tau) = (0.001, 400.0, 0.004);
+    p.panel.motion_noise_counts_per_m_s = k;
+    p.panel.motion_noise_time_s = tau;
+    let size = [p.plate.width_m, p.plate.height_m];
+    let at = |speed: f64| PanelInput {
+        position: [0.01, -0.02],
+        contact: true,
+        normal_force: 0.98,
+        speed,
+    };
+    let mut panel = Panel::new(&p.panel, size, dt, 11);
+    let c = panel.counts_of(at(0.0).position);
+    let n = 400_000;
+    let v = 0.1;
+    let r: Vec<f64> = (0..n)
+        .map(|_| f64::from(panel.sample(&at(v)).0[1]) - c[1])
+        .collect();
+    let mean = r.iter().sum::<f64>() / n as f64;
+    let var = r.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64;
+    let sigma2 = (k * v).powi(2);
+    // The AR(1) sample variance's relative standard error √(2 (1 + a²) / ((1 − a²) N)) is
+    // 0.6 % here (a = 0.78); 4 % is more than 6 of them.
+    assert!(
+        (var / (sigma2 + 1.0 / 12.0) - 1.0).abs() < 0.04,
+        "variance {var} against {sigma2}"
+    );
+    let a = (-dt / tau).exp();
+    let n_period = PERIOD;
+    let means: Vec<f64> = r
+        .chunks_exact(n_period)
+        .map(|w| w.iter().sum::<f64>() / n_period as f64)
+        .collect();
+    let m = means.iter().sum::<f64>() / means.len() as f64;
+    let var_mean = means.iter().map(|x| (x - m).powi(2)).sum::<f64>() / means.len() as f64;
+    let nf = n_period as f64;
+    let want = sigma2 / (nf * nf)
+        * (nf
+            + 2.0
+                * (1..n_period)
+                    .map(|j| (nf - j as f64) * a.powi(j as i32))
+                    .sum::<f64>());
+    // 8 000 nearly independent period means (a⁵⁰ ≈ 4e-6): a relative standard error of 1.6 %;
+    // 8 % is five of them. The mean of 50 removes most of it: a tenth of the variance.
+    assert!(
+        (var_mean / want - 1.0).abs() < 0.08,
+        "variance of the period means {var_mean} against {want}"
+    );
+    assert!(want < 0.2 * sigma2, "{want}");
+    // Brought to rest, the state decays as aⁿ with no new draw: after 200 samples (a²⁰⁰ ≈
+    // 1e-22) the reading is the true count again, exactly.
+    for _ in 0..200 {
+        panel.sample(&at(0.0));
+    }
+    for _ in 0..1000 {
+        let (s, _) = panel.sample(&at(0.0));
+        assert_eq!([f64::from(s[0]), f64::from(s[1])], c.map(f64::round));
+    }
+    // Off (0), it draws nothing: the readings of a panel without it, bit for bit, however the
+    // ball moves (the slow noise and the white noise on, to show the streams stay aligned).
+    let mut on = PlantParams::default();
+    on.panel.slow_noise_counts = 5.0;
+    let mut off = on.clone();
+    off.panel.motion_noise_counts_per_m_s = 0.0;
+    off.panel.motion_noise_time_s = 0.03;
+    let mut a_panel = Panel::new(&on.panel, size, dt, 4);
+    let mut b_panel = Panel::new(&off.panel, size, dt, 4);
+    for i in 0..5000 {
+        let input = at(0.2 * (i as f64 * 0.01).sin().abs());
+        let (ra, ka) = a_panel.sample(&input);
+        let (rb, kb) = b_panel.sample(&input);
+        assert_eq!((ra.map(f32::to_bits), ka), (rb.map(f32::to_bits), kb));
+    }
+}
