@@ -1,5 +1,5 @@
 //! `ballplate calibrate <calib.toml> [--out DIR] [--jobs N] [--seed N] [--at PLANT] [--fresh]
-//! [--json]`: fits one plant to a rig's observations (or, with `--at`, reports at given values)
+//! [--no-prune] [--json]`: fits one plant to a rig's observations (or, with `--at`, reports at given values)
 //! and writes `DIR/plant.toml` (a scene fragment for `--plant`), `DIR/report.md` and
 //! `DIR/report.json`. Every value computed goes to the journal `DIR/calibration.journal.jsonl`
 //! as it comes; Ctrl-C or SIGTERM stops the calibration once the runs in flight end (a kill
@@ -26,6 +26,7 @@ pub struct Options<'a> {
     pub json: bool,
     pub suggest: bool,
     pub fresh: bool,
+    pub prune: bool,
 }
 
 pub fn run(path: &Path, options: Options<'_>, base: &[Override]) -> Result<(), Failure> {
@@ -37,8 +38,10 @@ pub fn run(path: &Path, options: Options<'_>, base: &[Override]) -> Result<(), F
         json,
         suggest,
         fresh,
+        prune,
     } = options;
-    let cal = Calibration::load(path, base).map_err(|e| Failure::input(e.0))?;
+    let mut cal = Calibration::load(path, base).map_err(|e| Failure::input(e.0))?;
+    cal.prune = prune;
     if suggest && cal.candidates.is_empty() {
         return Err(Failure::input(format!(
             "{}: --suggest ranks the file's [[candidate]] experiments, and it lists none",

@@ -244,6 +244,10 @@ enum Command {
         /// it, the calibration goes on from where that one stopped).
         #[arg(long)]
         fresh: bool,
+        /// Evaluate every candidate to its last seed, none decided early: the same fit and
+        /// report but for the count of skipped runs, only slower (to check that it is so).
+        #[arg(long)]
+        no_prune: bool,
         #[arg(long)]
         json: bool,
         #[command(flatten)]
@@ -470,6 +474,7 @@ fn main() -> ExitCode {
             at,
             suggest,
             fresh,
+            no_prune,
             json,
             lab,
         } => lab.overrides().and_then(|o| {
@@ -481,6 +486,7 @@ fn main() -> ExitCode {
                 json,
                 suggest,
                 fresh,
+                prune: !no_prune,
             };
             calibrate_cmd::run(&calibration, options, &o)
         }),
