@@ -298,6 +298,65 @@ fn the_m4_benchs_study_problems_are_what_the_loop_poses() {
     );
 }
 
+/// Why the constrained MPC falls behind the projection on the adopted rig (Figure 5 at ±5°,
+/// seeds 0-3: 1.5-2.4× the ISE) and not on the rig before: the slow read noise, through
+/// certainty equivalence. Planning with its limits, the QP front-loads its correction where the
+/// plan saturates (a move held back now cannot be made up later, beyond the bound), so its first
+/// move jumps to the bound, and an estimate that wanders across the set-point swings the arm
+/// from one limit to the other; the projection plans as if unbounded, spreads the correction
+/// over its moves as the move penalty asks, and clips. On the ideal lab without that noise the
+/// two run alike; with it, and nothing else changed, the QP's arm goes from limit to limit many
+/// times more often and its ISE is the worse.
+#[test]
+fn the_slow_read_noise_swings_the_constrained_mpc_from_limit_to_limit() {
+    let run_with = |solver: &str, noise: f64| {
+        let mut sets = load_plant_file(&repo_path("scenes/labs/ideal_lab.toml")).unwrap();
+        for s in [
+            format!("controller.solver=\"{solver}\""),
+            "constraints.u_max_deg=5".into(),
+            format!("plant.panel.slow_noise_counts={noise}"),
+            "plant.panel.slow_noise_time_s=0.041".into(),
+        ] {
+            sets.push(parse(&s).unwrap());
+        }
+        let scene = load_scene(&repo_path("scenes/paper/fig05_mpc3.toml"), &sets).unwrap();
+        let r = ballplate_lab::runner::run(&scene, Some(0)).unwrap();
+        let limit = 5f64.to_radians() - 1e-4;
+        let flips: usize = (0..2)
+            .map(|a| {
+                r.trace
+                    .windows(2)
+                    .filter(|w| {
+                        let (u0, u1) = (w[0].u_cmd[a], w[1].u_cmd[a]);
+                        u0.abs() >= limit && u1.abs() >= limit && u0 * u1 < 0.0
+                    })
+                    .count()
+            })
+            .sum();
+        (r.metrics.ise.x + r.metrics.ise.y, flips)
+    };
+    let (explicit_clean, flips_explicit_clean) = run_with("explicit", 0.0);
+    let (qp_clean, flips_qp_clean) = run_with("qp", 0.0);
+    // Without the noise: the same run within a per cent, neither swinging.
+    assert!(
+        (qp_clean / explicit_clean - 1.0).abs() < 0.01,
+        "QP {qp_clean} against {explicit_clean}"
+    );
+    assert_eq!((flips_explicit_clean, flips_qp_clean), (0, 0));
+    // The adopted rig's slow noise (18.5 counts at 41 ms): the QP swings limit to limit at
+    // least ten times as often, and its ISE is a third worse or more.
+    let (explicit_noisy, flips_explicit) = run_with("explicit", 18.5);
+    let (qp_noisy, flips_qp) = run_with("qp", 18.5);
+    assert!(
+        flips_qp >= 10 * flips_explicit.max(1),
+        "limit-to-limit swings: QP {flips_qp}, projection {flips_explicit}"
+    );
+    assert!(
+        qp_noisy > 1.3 * explicit_noisy,
+        "ISE: QP {qp_noisy}, projection {explicit_noisy}"
+    );
+}
+
 #[test]
 fn one_scene_key_runs_an_mpc_preset_with_the_qp_solver() {
     let s = scene(&["constraints.u_max_deg=5", "controller.solver=qp"]);
