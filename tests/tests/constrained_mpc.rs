@@ -405,12 +405,40 @@ fn the_solver_key_is_refused_where_it_cannot_apply() {
         &["controller.solver=qp", "controller.law=literal"],
         "leave controller.law unset",
     );
+    // Under PIL the constrained MPC flies in its own image, beside the presets' one: a
+    // missing image is named, with the command that builds it.
     let s = scene(&["controller.solver=qp"]);
-    let elf = std::path::Path::new("no-such-image.elf");
+    let elf = std::path::Path::new("/no-such-folder/pil");
     let e = PresetController::start(&s, &Backend::Pil { elf })
         .err()
         .unwrap();
-    assert!(e.contains("not flown in the PIL image"), "{e}");
+    assert!(
+        e.contains("/no-such-folder/pil_qp") && e.contains("--bin pil_qp"),
+        "{e}"
+    );
+}
+
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware's pil and pil_qp images; .ci/run runs it"]
+fn run_pil_flies_the_constrained_mpc_as_the_host_runs_it() {
+    // What `ballplate run --pil` does with `controller.solver = "qp"`: the runner starts the
+    // pil_qp image beside the presets' image, and the run equals the host's, bit for bit.
+    let mut s = scene(&[
+        "constraints.u_max_deg=5",
+        "constraints.du_max_deg=1",
+        "controller.solver=qp",
+    ]);
+    s.duration_s = 12.0;
+    let elf = pil_qp_elf().with_file_name("pil");
+    let sil = ballplate_lab::run_with(&s, Some(1), Backend::Sil, Default::default()).unwrap();
+    let pil = ballplate_lab::run_with(&s, Some(1), Backend::Pil { elf: &elf }, Default::default())
+        .unwrap();
+    assert_eq!(sil.controller, pil.controller);
+    assert_eq!(sil.trace.len(), pil.trace.len());
+    for (a, b) in sil.trace.iter().zip(&pil.trace) {
+        assert_eq!(a.compare, b.compare, "t = {}", a.t);
+    }
+    assert_eq!(sil.metrics, pil.metrics);
 }
 
 /// The firmware's `pil_qp` image: `BALLPLATE_PIL_QP_ELF`, else the firmware's own target folder.

@@ -55,13 +55,6 @@ pub fn run(
         physics_rate: outputs.physics_rate,
         stop: Some(&interrupt::STOP),
     };
-    // The QP solver is not in the PIL image: a bad combination of inputs, refused before QEMU.
-    if pil && scene.controller.solver.as_deref() == Some("qp") {
-        return Err(Failure::input(format!(
-            "{} --pil: controller.solver = \"qp\" is not flown in the PIL image: run it without --pil",
-            path.display()
-        )));
-    }
     let result = if pil {
         let elf = ballplate_lab::pil::default_elf();
         ballplate_lab::run_with(&scene, seed, Backend::Pil { elf: &elf }, options).map_err(|e| {

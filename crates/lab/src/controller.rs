@@ -4,7 +4,7 @@
 //! the lab, gains designed once run on whatever rig is built (`crate::design_model`).
 
 use crate::backend::Backend;
-use crate::pil::{PilLoop, policy_elf};
+use crate::pil::{PilLoop, policy_elf, qp_elf};
 use crate::policy_file::{PolicyFile, load_policy};
 use crate::scene::{OpenLoopStep, Scene};
 use ballplate_control::controllers::constrained_mpc::{ConstrainedMpc, MpcQpGains};
@@ -336,11 +336,10 @@ impl PresetController {
                 (Backend::Sil, None, Some(g)) => PresetBackend::SilLag(Box::new(
                     ControlLoop::with_law(config.settings(), LagAwareMpc::new(g)),
                 )),
-                (Backend::Pil { .. }, Some(_), _) => {
-                    return Err(
-                        "controller.solver = \"qp\" is not flown in the PIL image: run it without --pil".into(),
-                    );
-                }
+                // The constrained MPC flies in its own image, its gains sent after the loop's.
+                (Backend::Pil { elf }, Some(g), _) => PresetBackend::Pil(Box::new(
+                    PilLoop::start_with(&qp_elf(elf), &config, vec![('G', g.to_words().to_vec())])?,
+                )),
                 (Backend::Pil { .. }, None, Some(_)) => {
                     return Err(
                         "controller.lag_s is not flown in the PIL image: run it without --pil"

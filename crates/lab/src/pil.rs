@@ -27,6 +27,13 @@ pub fn policy_elf(preset_elf: &Path) -> PathBuf {
         .map_or_else(|| preset_elf.with_file_name("pil_policy"), PathBuf::from)
 }
 
+/// Where the runner finds the constrained MPC's PIL image (`pil_qp`): `$BALLPLATE_PIL_QP_ELF`,
+/// else beside the presets' image `preset_elf`.
+pub fn qp_elf(preset_elf: &Path) -> PathBuf {
+    std::env::var_os("BALLPLATE_PIL_QP_ELF")
+        .map_or_else(|| preset_elf.with_file_name("pil_qp"), PathBuf::from)
+}
+
 /// Where the PIL image's telemetry (USART1) goes: the file `$BALLPLATE_PIL_TELEMETRY`, or
 /// nowhere. The image sends the rig's frames either way; QEMU's `-serial` decides.
 fn telemetry_serial() -> String {
@@ -68,8 +75,14 @@ impl PilLoop {
     ) -> Result<PilLoop, String> {
         if !elf.is_file() {
             return Err(format!(
-                "the PIL image {} does not exist; build it with `cd firmware && cargo build --release --bin pil` or point BALLPLATE_PIL_ELF at it",
-                elf.display()
+                "the PIL image {} does not exist; build it with `cd firmware && cargo build --release --bin {}` or point {} at it",
+                elf.display(),
+                elf.file_name().and_then(|n| n.to_str()).unwrap_or("pil"),
+                match elf.file_name().and_then(|n| n.to_str()) {
+                    Some("pil_qp") => "BALLPLATE_PIL_QP_ELF",
+                    Some("pil_policy") => "BALLPLATE_PIL_POLICY_ELF",
+                    _ => "BALLPLATE_PIL_ELF",
+                }
             ));
         }
         let mut child = Command::new("qemu-system-arm")

@@ -122,7 +122,7 @@ pub struct ControllerSpec {
     /// MPC solver: `explicit` (default: the unconstrained law of eq. 34, its move projected
     /// onto the limits, eq. 36, as the paper flies it) or `qp` (the limits imposed on every
     /// move of the control horizon, a QP per axis solved each period; the move is the explicit
-    /// law's wherever that meets every limit; software in the loop only).
+    /// law's wherever that meets every limit; under `--pil` in the firmware's `pil_qp` image).
     #[schemars(extend("enum" = ["explicit", "qp"]))]
     pub solver: Option<String>,
     /// The servo lag [x, y] the MPC's model includes [s]: set, the preset's horizons and
