@@ -101,7 +101,12 @@ pub fn encode_config(cfg: &LoopConfig, out: &mut [u32]) -> Option<usize> {
     match &cfg.controller {
         ControllerGains::OpenLoop => w.word(0),
         ControllerGains::Pid(g) => {
-            w.word(1);
+            // A tag of its own for the derivative on the measurement keeps the estimate's
+            // (the firmware's) words as they were.
+            w.word(match g.derivative {
+                PidDerivative::Estimate => 1,
+                PidDerivative::Measurement => 5,
+            });
             g.axes.iter().for_each(|a| w.fs(&[a.k, a.ti, a.td]));
         }
         ControllerGains::StateFeedback(g) => {
@@ -197,7 +202,7 @@ fn decode_into(words: &[u32], out: &mut LoopConfig) -> Option<()> {
     config.controller = ControllerGains::OpenLoop;
     match r.word()? {
         0 => {}
-        1 => {
+        tag @ (1 | 5) => {
             let mut axes = [PidAxis {
                 k: 0.0,
                 ti: 0.0,
@@ -207,7 +212,12 @@ fn decode_into(words: &[u32], out: &mut LoopConfig) -> Option<()> {
                 let [k, ti, td] = r.fs()?;
                 *a = PidAxis { k, ti, td };
             }
-            config.controller = ControllerGains::Pid(PidGains { axes });
+            let derivative = if tag == 5 {
+                PidDerivative::Measurement
+            } else {
+                PidDerivative::Estimate
+            };
+            config.controller = ControllerGains::Pid(PidGains { axes, derivative });
         }
         2 => {
             config.controller = ControllerGains::StateFeedback(StateFeedbackGains {
@@ -345,15 +355,20 @@ mod tests {
         }
         lit.v[7] = [1.0, 2.0, 3.0, 4.0];
         lit.k_nu[1][OUTPUT_ROWS_MAX - 1] = -3.25;
-        let controllers = [
-            ControllerGains::OpenLoop,
+        let pid = |derivative| {
             ControllerGains::Pid(PidGains {
                 axes: [PidAxis {
                     k: 0.09,
                     ti: f32::INFINITY,
                     td: 0.6,
                 }; 2],
-            }),
+                derivative,
+            })
+        };
+        let controllers = [
+            ControllerGains::OpenLoop,
+            pid(PidDerivative::Estimate),
+            pid(PidDerivative::Measurement),
             ControllerGains::StateFeedback(StateFeedbackGains {
                 k: [[2.5, 2.2, 0.0, 0.0], [0.0, 0.0, 2.4, 1.9]],
             }),

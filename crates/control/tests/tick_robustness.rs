@@ -23,6 +23,7 @@ fn controllers() -> Vec<ControllerGains> {
                 ti: 1.5,
                 td: 0.6,
             }; 2],
+            derivative: PidDerivative::Estimate,
         }),
         ControllerGains::StateFeedback(StateFeedbackGains {
             k: [[2.4966, 2.2137, 0.0, 0.0], [0.0, 0.0, 2.4813, 1.9963]],

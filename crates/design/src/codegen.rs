@@ -65,8 +65,9 @@ fn controller_lit(c: &ControllerGains) -> String {
                 })
                 .collect();
             format!(
-                "{CRATE}::ControllerGains::Pid({CRATE}::PidGains {{\n{i}axes: [\n{i}    {},\n{i}],\n    }})",
-                axes.join(&format!(",\n{i}    "))
+                "{CRATE}::ControllerGains::Pid({CRATE}::PidGains {{\n{i}axes: [\n{i}    {},\n{i}],\n{i}derivative: {CRATE}::PidDerivative::{:?},\n    }})",
+                axes.join(&format!(",\n{i}    ")),
+                p.derivative
             )
         }
         ControllerGains::StateFeedback(g) => format!(

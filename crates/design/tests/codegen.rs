@@ -100,6 +100,7 @@ fn normalised_expression(text: &str) -> String {
         ("ControllerGains::", ""),
         ("MpcLaw::", ""),
         ("Averaging::", ""),
+        ("PidDerivative::", ""),
         ("f32::NEG_INFINITY", "-inf"),
         ("f32::INFINITY", "inf"),
         ("f32::NAN", "NaN"),

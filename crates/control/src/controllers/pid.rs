@@ -3,17 +3,30 @@
 //!
 //! The derivative acts on the Kalman velocity estimate, de/dt = −ẋ for a held set-point:
 //! differentiating the panel measurement makes the plate vibrate (§5), and a set-point step
-//! gives no derivative kick. Anti-windup by conditional integration: the integral does not
+//! gives no derivative kick. That variant, de/dt = −Δy / T_s of the filtered measurement, is
+//! kept to show the vibration (`PidDerivative::Measurement`). Anti-windup by conditional integration: the integral does not
 //! grow while the output sits at a limit and the error pushes it further out.
 
-use crate::config::{Constraints, PidGains};
+use crate::config::{Constraints, PidDerivative, PidGains};
 use crate::law::{Action, ControlLaw, LawInputs};
 
-/// The two PIDs' memory between ticks: the integrals.
-#[derive(Clone, Copy, Debug, Default)]
+/// The two PIDs' memory between ticks: the integrals, and the last measurement (for the
+/// derivative on the measurement).
+#[derive(Clone, Copy, Debug)]
 pub struct PidState {
     /// (1/T_i) ∫ e dt per axis, in mm.
     integral: [f32; 2],
+    /// The last period's filtered measurement per axis, m (NaN: none).
+    last_measured: [f32; 2],
+}
+
+impl Default for PidState {
+    fn default() -> Self {
+        Self {
+            integral: [0.0; 2],
+            last_measured: [f32::NAN; 2],
+        }
+    }
 }
 
 impl PidState {
@@ -22,23 +35,51 @@ impl PidState {
         if let Some(i) = self.integral.get_mut(axis) {
             *i = 0.0;
         }
+        if let Some(m) = self.last_measured.get_mut(axis) {
+            *m = f32::NAN;
+        }
+    }
+
+    /// The ball's speed per axis the derivative part uses, m/s: the estimate's, or the
+    /// measurement's change over the period (0 without two measurements in a row). Remembers
+    /// this period's measurement.
+    fn speed(
+        &mut self,
+        source: PidDerivative,
+        estimate: &[f32; 4],
+        measured: [Option<f32>; 2],
+        ts: f32,
+    ) -> [f32; 2] {
+        let mut v = [estimate[1], estimate[3]];
+        if source == PidDerivative::Measurement {
+            for n in 0..2 {
+                let now = measured[n].unwrap_or(f32::NAN);
+                let dy = now - self.last_measured[n];
+                v[n] = if dy.is_finite() { dy / ts } else { 0.0 };
+                self.last_measured[n] = now;
+            }
+        }
+        v
     }
 
     /// Servo-arm angles [ϕ, θ] in rad, before projection.
-    /// `estimate` is [x, ẋ, y, ẏ] in SI; `setpoint` [x, y] in m.
+    /// `estimate` is [x, ẋ, y, ẏ] in SI; `measured` the filtered position [x, y] in m (used
+    /// by the derivative on the measurement only); `setpoint` [x, y] in m.
     pub fn step(
         &mut self,
         gains: &PidGains,
         estimate: &[f32; 4],
+        measured: [Option<f32>; 2],
         setpoint: [f32; 2],
         ts: f32,
         limits: &Constraints,
     ) -> [f32; 2] {
+        let speed = self.speed(gains.derivative, estimate, measured, ts);
         let mut u = [0.0; 2];
         for n in 0..2 {
             let g = gains.axes[n];
             let e_mm = (setpoint[n] - estimate[2 * n]) * 1000.0;
-            let de_mm = -estimate[2 * n + 1] * 1000.0;
+            let de_mm = -speed[n] * 1000.0;
             let integrating = g.ti.is_finite() && g.ti > 0.0;
             let increment = if integrating { e_mm * ts / g.ti } else { 0.0 };
             let p_d = e_mm + g.td * de_mm;
@@ -77,9 +118,14 @@ impl ControlLaw for Pid {
     fn control(&mut self, i: &LawInputs<'_>) -> Option<Action> {
         let x = i.estimate?;
         // Its anti-windup looks at u_max before the projection (conditional integration).
-        let target = self
-            .state
-            .step(&self.gains, &x, i.setpoint, i.model.ts, i.constraints);
+        let target = self.state.step(
+            &self.gains,
+            &x,
+            i.measured,
+            i.setpoint,
+            i.model.ts,
+            i.constraints,
+        );
         Some(Action::Target(target))
     }
 
@@ -107,6 +153,7 @@ mod tests {
     fn gains(k: f32, ti: f32, td: f32) -> PidGains {
         PidGains {
             axes: [PidAxis { k, ti, td }; 2],
+            derivative: PidDerivative::Estimate,
         }
     }
 
@@ -117,6 +164,7 @@ mod tests {
         let u = s.step(
             &gains(0.09, f32::INFINITY, 0.0),
             &[0.0; 4],
+            [None; 2],
             [0.010, -0.010],
             0.05,
             &Constraints::paper(),
@@ -132,11 +180,34 @@ mod tests {
         let u = s.step(
             &gains(0.09, f32::INFINITY, 0.6),
             &[0.0, 0.1, 0.0, 0.0],
+            [None; 2],
             [0.0, 0.0],
             0.05,
             &Constraints::paper(),
         );
         assert!((u[0].to_degrees() + 5.4).abs() < 1e-3, "{u:?}");
+    }
+
+    #[test]
+    fn derivative_on_the_measurement_differences_two_periods() {
+        // The estimate says the ball is still; the measurement moved 5 mm in 50 ms (0.1 m/s):
+        // −0.09·0.6·100 = −5.4° from the second period on, nothing in the first (one sample).
+        let mut g = gains(0.09, f32::INFINITY, 0.6);
+        g.derivative = PidDerivative::Measurement;
+        let limits = Constraints::paper();
+        let mut s = PidState::default();
+        let first = s.step(&g, &[0.0; 4], [Some(0.0), None], [0.0; 2], 0.05, &limits);
+        assert_eq!(first, [0.0, 0.0]);
+        let u = s.step(&g, &[0.0; 4], [Some(0.005), None], [0.0; 2], 0.05, &limits);
+        assert!((u[0].to_degrees() + 5.4).abs() < 1e-3, "{u:?}");
+        // An axis without a measurement has no derivative part.
+        assert_eq!(u[1], 0.0);
+        // The estimate's default ignores the measurement.
+        g.derivative = PidDerivative::Estimate;
+        let mut s = PidState::default();
+        s.step(&g, &[0.0; 4], [Some(0.0), None], [0.0; 2], 0.05, &limits);
+        let u = s.step(&g, &[0.0; 4], [Some(0.005), None], [0.0; 2], 0.05, &limits);
+        assert_eq!(u, [0.0, 0.0]);
     }
 
     #[test]
@@ -147,13 +218,13 @@ mod tests {
         // 10 mm error for 1 s: integral = 10·1/5 = 2 mm-equivalent → u = 0.06·(10+2) = 0.72°.
         let mut u = [0.0; 2];
         for _ in 0..20 {
-            u = s.step(&g, &[0.0; 4], [0.010, 0.0], 0.05, &limits);
+            u = s.step(&g, &[0.0; 4], [None; 2], [0.010, 0.0], 0.05, &limits);
         }
         assert!((u[0].to_degrees() - 0.72).abs() < 1e-3, "{u:?}");
         // A huge error saturates the output; the integral must not wind up behind it.
         let mut s = PidState::default();
         for _ in 0..2000 {
-            s.step(&g, &[0.0; 4], [1.0, 0.0], 0.05, &limits);
+            s.step(&g, &[0.0; 4], [None; 2], [1.0, 0.0], 0.05, &limits);
         }
         let wound = s.integral[0];
         // Output without the integral is 0.06·1000 = 60° ≫ 20°: no integration at all.
