@@ -13,7 +13,7 @@ use ballplate_control::controllers::nonlinear_mpc::NonlinearMpc;
 use ballplate_control::controllers::policy::{POLICY_WORDS_MAX, PolicyLaw};
 use ballplate_control::{
     Averaging, Constraints, ControlLoop, Controller, ControllerGains, FilterConfig, LoopConfig,
-    LoopSettings, PwmScaling, TickOutput,
+    LoopSettings, PidDerivative, PwmScaling, TickOutput,
 };
 use ballplate_design::{
     DesignError, DesignOptions, Discretisation, KalmanNoise, MpcForm, Overrides, PidAxisSettings,
@@ -192,6 +192,11 @@ pub fn plan(scene: &Scene) -> Result<ScenePlan, String> {
     let mut loop_config = d.to_loop_config();
     if open_loop {
         loop_config.controller = ControllerGains::OpenLoop;
+    }
+    if let ControllerGains::Pid(g) = &mut loop_config.controller
+        && scene.controller.derivative.as_deref() == Some("measurement")
+    {
+        g.derivative = PidDerivative::Measurement;
     }
     let qp = scene.controller.solver.as_deref() == Some("qp");
     let qp_gains = if qp {

@@ -190,6 +190,12 @@ pub struct ControllerSpec {
     /// PID derivative times T_d per axis [x, y]. Unset: the preset's (Table 2).
     #[schemars(extend("x-unit" = "s"), inner(range(min = 0)))]
     pub td: Option<[f64; 2]>,
+    /// What the PID's derivative part differentiates: `estimate` (default: the Kalman
+    /// velocity, as the firmware does) or `measurement` (the filtered panel position's change
+    /// over the period, the variant that "causes the whole system to vibrate strongly", §5).
+    /// PID presets only.
+    #[schemars(extend("enum" = ["estimate", "measurement"]))]
+    pub derivative: Option<String>,
     /// `open_loop` only: servo-arm angles held from each step's time on. Default: none.
     #[serde(default)]
     pub schedule: Vec<OpenLoopStep>,
@@ -371,6 +377,7 @@ impl MetricSpec {
             band_m: self.settling_band_mm * 1e-3,
             stall_min_s: self.stall_min_s,
             rest_speed_mps: self.rest_speed_mm_s * 1e-3,
+            ..MetricSettings::default()
         }
     }
 }
@@ -631,6 +638,11 @@ impl Scene {
             ));
         }
         one_of(c.law.as_deref(), "controller.law", ["reduced", "literal"])?;
+        one_of(
+            c.derivative.as_deref(),
+            "controller.derivative",
+            ["estimate", "measurement"],
+        )?;
         one_of(c.solver.as_deref(), "controller.solver", ["explicit", "qp"])?;
         if c.policy.is_some() {
             let other = [
@@ -709,6 +721,7 @@ impl Scene {
                 ("k", c.k.is_some(), pid),
                 ("ti", c.ti.is_some(), pid),
                 ("td", c.td.is_some(), pid),
+                ("derivative", c.derivative.is_some(), pid),
             ];
             if let Some((key, ..)) = keys.iter().find(|(_, given, applies)| *given && !applies) {
                 return Err(format!(
