@@ -25,6 +25,23 @@
 //!   steps. Below 1 an oscillation fades within a hold, above 1 it grows (the paper's PI:
 //!   "slowly fading huge oscillations"). None when no step has an oscillation to measure.
 //! - **Completed**: the run reached its planned end (the ball stayed on the plate).
+//! - **RMS Δu**, per axis: the root mean square of the per-period change of the commanded
+//!   arm angle, degrees, over the run (how rapidly the manipulated variables change, §5), and
+//!   **settled** over the periods in which the true ball is inside the band on that axis
+//!   (the arms' shaking at the set-point: Fig. 5's "no oscillations", §5). `None` when the
+//!   ball never is.
+//! - **Settled RMS speed**, per axis: the true ball's RMS speed over the same periods, mm/s
+//!   (a ball that oscillates about the set-point moves; one that has settled creeps).
+//! - **Roughness**, per axis: the RMS of the second difference of the filtered and of the
+//!   Kalman position, mm (§4.1: "the estimated position signal is slightly smoother than the
+//!   measured signal"); over the periods where three readings in a row exist.
+//! - **Resting reading error**, per axis: the RMS of filtered − true position over the
+//!   periods the ball is at rest (true speed below `rest_speed`), mm (§4.1: at rest the
+//!   panel's errors "occur very rarely"). `None` when the ball never rests.
+//! - **Reading errors**: the share of periods whose filtered position is further than
+//!   [`READING_ERROR_M`] on either axis from the true ball's mean position over the samples
+//!   it averaged (the true position at the tick, less the speed times half the samples'
+//!   span: the mean of a ball moving steadily), §4.1's "measurement errors".
 
 use crate::trace::TraceRow;
 use serde::Serialize;
@@ -38,7 +55,16 @@ pub struct MetricSettings {
     pub stall_min_s: f64,
     /// Speed below which the ball is at rest, m/s.
     pub rest_speed_mps: f64,
+    /// Time from the first to the last panel sample a period's filtered position averages,
+    /// s ((n − 1) × the physics step).
+    pub sample_span_s: f64,
 }
+
+/// A filtered position further than this from the true mean position of its samples is a
+/// measurement error (0.5 mm): one false reading that slips under the 20 mm jump threshold
+/// moves the mean of the paper's n = 50 samples by at most 0.4 mm (§4.1, eq. 37), so at
+/// n = 50 only the panel's noise, not a false reading, is left.
+pub const READING_ERROR_M: f64 = 0.5e-3;
 
 impl Default for MetricSettings {
     fn default() -> Self {
@@ -46,6 +72,7 @@ impl Default for MetricSettings {
             band_m: 0.003,
             stall_min_s: 1.0,
             rest_speed_mps: 0.002,
+            sample_span_s: 0.049,
         }
     }
 }
@@ -98,6 +125,81 @@ pub struct Metrics {
     pub envelope_ratio: Xy<Option<f64>>,
     /// The run reached its planned end.
     pub completed: bool,
+    /// RMS of the per-period change of the commanded arm angle over the run, degrees.
+    pub rms_du_deg: Xy<f64>,
+    /// The same over the periods with the true ball inside the band on the axis, degrees.
+    pub settled_rms_du_deg: Xy<Option<f64>>,
+    /// RMS of the true ball's speed over the periods inside the band, mm/s.
+    pub settled_rms_speed_mm_s: Xy<Option<f64>>,
+    /// RMS second difference of the filtered position, mm.
+    pub filtered_roughness_mm: Xy<f64>,
+    /// RMS second difference of the Kalman position estimate, mm.
+    pub kalman_roughness_mm: Xy<f64>,
+    /// RMS of filtered − true position while the ball is at rest, mm.
+    pub resting_reading_error_mm: Xy<Option<f64>>,
+    /// Share of periods whose filtered position is off by more than [`READING_ERROR_M`].
+    pub reading_error_share: f64,
+}
+
+/// The root mean square of `v`, `None` for no values.
+fn rms(v: impl Iterator<Item = f64>) -> Option<f64> {
+    let (sum, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x * x, n + 1));
+    (n > 0).then(|| (sum / n as f64).sqrt())
+}
+
+/// The per-axis measures of the arms and the readings (the definitions are at the top).
+struct Signals {
+    rms_du: f64,
+    settled_du: Option<f64>,
+    settled_speed: Option<f64>,
+    filtered_roughness: f64,
+    kalman_roughness: f64,
+    resting_error: Option<f64>,
+}
+
+fn signals(rows: &[TraceRow], n: usize, s: &MetricSettings) -> Signals {
+    let inside = |r: &TraceRow| (r.true_pos[n] - r.setpoint[n]).abs() <= s.band_m;
+    let du = |w: &[TraceRow]| (w[1].u_cmd[n] - w[0].u_cmd[n]).to_degrees();
+    let roughness = |pos: &dyn Fn(&TraceRow) -> f64| {
+        rms(rows
+            .windows(3)
+            .map(|w| (pos(&w[2]) - 2.0 * pos(&w[1]) + pos(&w[0])) * 1e3)
+            .filter(|d| d.is_finite()))
+        .unwrap_or(0.0)
+    };
+    let at_rest = |r: &TraceRow| r.true_vel[0].hypot(r.true_vel[1]) < s.rest_speed_mps;
+    Signals {
+        rms_du: rms(rows.windows(2).map(du)).unwrap_or(0.0),
+        settled_du: rms(rows.windows(2).filter(|w| inside(&w[1])).map(du)),
+        settled_speed: rms(rows
+            .iter()
+            .filter(|r| inside(r))
+            .map(|r| r.true_vel[n] * 1e3)),
+        filtered_roughness: roughness(&|r| r.filtered_pos[n]),
+        kalman_roughness: roughness(&|r| r.kalman[2 * n]),
+        resting_error: rms(rows
+            .iter()
+            .filter(|r| at_rest(r) && r.filtered_pos[n].is_finite())
+            .map(|r| (r.filtered_pos[n] - r.true_pos[n]) * 1e3)),
+    }
+}
+
+/// The share of periods with a measurement error (defined at the top).
+fn reading_error_share(rows: &[TraceRow], s: &MetricSettings) -> f64 {
+    let off = |r: &TraceRow| {
+        (0..2).any(|n| {
+            let mean = r.true_pos[n] - r.true_vel[n] * 0.5 * s.sample_span_s;
+            (r.filtered_pos[n] - mean).abs() > READING_ERROR_M
+        })
+    };
+    let read: Vec<&TraceRow> = rows
+        .iter()
+        .filter(|r| r.filtered_pos.iter().all(|p| p.is_finite()))
+        .collect();
+    if read.is_empty() {
+        return 0.0;
+    }
+    read.iter().filter(|r| off(r)).count() as f64 / read.len() as f64
 }
 
 /// Computes the metrics of a run. `changes` are the set-point change times (s); `completed`
@@ -200,6 +302,15 @@ pub fn compute(rows: &[TraceRow], changes: &[f64], s: &MetricSettings, completed
     let (ise_x, set_x, os_x, eff_x, ss_x, env_x) = axis(0);
     let (ise_y, set_y, os_y, eff_y, ss_y, env_y) = axis(1);
     let (stalls, stalled_s) = count_stalls(rows, s);
+    let (sx, sy) = (signals(rows, 0, s), signals(rows, 1, s));
+    let xy = |f: &dyn Fn(&Signals) -> f64| Xy {
+        x: f(&sx),
+        y: f(&sy),
+    };
+    let xy_opt = |f: &dyn Fn(&Signals) -> Option<f64>| Xy {
+        x: f(&sx),
+        y: f(&sy),
+    };
     Metrics {
         ise: Xy { x: ise_x, y: ise_y },
         settling_s: Xy {
@@ -216,6 +327,13 @@ pub fn compute(rows: &[TraceRow], changes: &[f64], s: &MetricSettings, completed
         steady_error_mm: Xy { x: ss_x, y: ss_y },
         envelope_ratio: Xy { x: env_x, y: env_y },
         completed,
+        rms_du_deg: xy(&|g| g.rms_du),
+        settled_rms_du_deg: xy_opt(&|g| g.settled_du),
+        settled_rms_speed_mm_s: xy_opt(&|g| g.settled_speed),
+        filtered_roughness_mm: xy(&|g| g.filtered_roughness),
+        kalman_roughness_mm: xy(&|g| g.kalman_roughness),
+        resting_reading_error_mm: xy_opt(&|g| g.resting_error),
+        reading_error_share: reading_error_share(rows, s),
     }
 }
 
@@ -465,6 +583,93 @@ mod tests {
             );
             assert_eq!(m.envelope_ratio.y, None);
         }
+    }
+
+    /// A ball held 1 mm off a set-point, then 5 mm off, with the arm command alternating
+    /// ±0.5° throughout: the settled RMS Δu counts only the periods inside the band.
+    #[test]
+    fn settled_rms_du_counts_the_periods_inside_the_band() {
+        let r: Vec<TraceRow> = (0..100)
+            .map(|k| {
+                let off = if k < 50 { 0.001 } else { 0.005 };
+                let u = if k % 2 == 0 { 0.5f64 } else { -0.5 }.to_radians();
+                TraceRow {
+                    t: k as f64 * 0.05,
+                    setpoint: [0.02, 0.0],
+                    true_pos: [0.02 + off, 0.0],
+                    filtered_pos: [0.02 + off, 0.0],
+                    u_cmd: [u, 0.0],
+                    ..Default::default()
+                }
+            })
+            .collect();
+        let m = compute(&r, &[0.0], &MetricSettings::default(), true);
+        // Every change is 1°: inside (periods 1-49) and over the run alike.
+        assert!((m.settled_rms_du_deg.x.unwrap() - 1.0).abs() < 1e-9);
+        assert!((m.rms_du_deg.x - 1.0).abs() < 1e-9);
+        assert_eq!(m.settled_rms_du_deg.y, Some(0.0));
+        // Now the arm rests while inside the band and shakes only outside it.
+        let mut r = r;
+        for row in r.iter_mut().take(50) {
+            row.u_cmd = [0.0; 2];
+        }
+        let m = compute(&r, &[0.0], &MetricSettings::default(), true);
+        assert!(m.settled_rms_du_deg.x.unwrap().abs() < 1e-9);
+        assert!(m.rms_du_deg.x > 0.5);
+        // The ball never inside the band on an axis: no settled value.
+        for row in r.iter_mut() {
+            row.true_pos[1] = 0.01;
+        }
+        let m = compute(&r, &[0.0], &MetricSettings::default(), true);
+        assert_eq!(m.settled_rms_du_deg.y, None);
+        assert_eq!(m.settled_rms_speed_mm_s.y, None);
+    }
+
+    /// A ball rolling at 0.1 m/s read by the mean of its last 50 samples: the mean lags the
+    /// tick by half the samples' span times the speed (2.45 mm), and that is no error; one
+    /// period read 1 mm off is one.
+    #[test]
+    fn a_reading_error_is_off_the_mean_of_the_samples_not_the_lag() {
+        let s = MetricSettings::default();
+        let mut r: Vec<TraceRow> = (0..100)
+            .map(|k| {
+                let t = k as f64 * 0.05;
+                let x = 0.1 * t;
+                TraceRow {
+                    t,
+                    true_pos: [x, 0.0],
+                    true_vel: [0.1, 0.0],
+                    filtered_pos: [x - 0.1 * 0.5 * s.sample_span_s, 0.0],
+                    kalman: [x, 0.1, 0.0, 0.0],
+                    ..Default::default()
+                }
+            })
+            .collect();
+        assert_eq!(compute(&r, &[], &s, true).reading_error_share, 0.0);
+        r[10].filtered_pos[1] = 0.001;
+        let m = compute(&r, &[], &s, true);
+        assert!((m.reading_error_share - 0.01).abs() < 1e-12);
+        // The Kalman position is a straight line (no second difference); the filtered one has
+        // the false reading's.
+        assert!(m.kalman_roughness_mm.y < 1e-12);
+        assert!(m.filtered_roughness_mm.y > 0.1);
+        // A rolling ball is never at rest: no resting error.
+        assert_eq!(m.resting_reading_error_mm.x, None);
+    }
+
+    #[test]
+    fn the_resting_reading_error_is_the_rms_of_filtered_minus_true() {
+        let r: Vec<TraceRow> = (0..40)
+            .map(|k| TraceRow {
+                t: k as f64 * 0.05,
+                true_pos: [0.01, 0.0],
+                filtered_pos: [0.01 + if k % 2 == 0 { 3e-4 } else { -3e-4 }, 0.0],
+                ..Default::default()
+            })
+            .collect();
+        let m = compute(&r, &[], &MetricSettings::default(), true);
+        assert!((m.resting_reading_error_mm.x.unwrap() - 0.3).abs() < 1e-9);
+        assert_eq!(m.resting_reading_error_mm.y, Some(0.0));
     }
 
     #[test]

@@ -76,6 +76,13 @@ impl RunResult {
             "rejected_samples": m.rejected_samples,
             "control_effort_deg": m.control_effort_deg,
             "envelope_ratio": m.envelope_ratio,
+            "rms_du_deg": m.rms_du_deg,
+            "settled_rms_du_deg": m.settled_rms_du_deg,
+            "settled_rms_speed_mm_s": m.settled_rms_speed_mm_s,
+            "filtered_roughness_mm": m.filtered_roughness_mm,
+            "kalman_roughness_mm": m.kalman_roughness_mm,
+            "resting_reading_error_mm": m.resting_reading_error_mm,
+            "reading_error_share": m.reading_error_share,
             "physics_steps": self.physics_steps,
             "wall_s": self.wall_s,
         })

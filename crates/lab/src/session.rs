@@ -327,7 +327,11 @@ impl Twin {
 
     /// The run so far: its trace, metrics (stalls marked) and the physics steps kept.
     pub fn result(&mut self) -> RunResult {
-        let settings = self.scene.metrics.settings();
+        let settings = metrics::MetricSettings {
+            // The filters average the period's last n samples (§4.1, eq. 37).
+            sample_span_s: self.used.saturating_sub(1) as f64 * self.scene.plant.physics.dt_s,
+            ..self.scene.metrics.settings()
+        };
         let changes = self
             .scene
             .setpoints
