@@ -1,15 +1,17 @@
 //! `ballplate replay [--out DIR] [--json] [--set KEY=VALUE]...`: every paper figure scene on
-//! the twin (`ballplate_lab::replay`), Tables 3 and 4 printed side by side with the paper, and
-//! a verdict per claim. `--set`
+//! the twin (`ballplate_lab::replay`), Tables 3 and 4 printed side by side with the paper, a
+//! verdict per claim, and the paper's ledger (`ballplate_lab::ledger`: every statement about
+//! behaviour with its section, threshold and measurement). `--set`
 //! replays the paper on a variant of the shared lab (another rolling resistance, servo, panel
 //! or metric band), the same change in every scene. Stopped by Ctrl-C or SIGTERM, it keeps
 //! the scenes already written and says which in one line (`interrupt.rs`).
 
 use crate::parallel::Progress;
 use crate::{Failure, interrupt, output};
+use ballplate_lab::ledger::Entry;
 use ballplate_lab::overrides::Override;
 use ballplate_lab::paper::{self, PaperRow};
-use ballplate_lab::replay::{ReplayOptions, ReplayRun, prepare, replay};
+use ballplate_lab::replay::{ReplayOptions, ReplayRun, prepare, replay, run_count};
 use ballplate_lab::verdict::Verdict;
 use ballplate_lab::{LabError, RunResult};
 use std::path::Path;
@@ -25,7 +27,7 @@ pub fn run(
     // Bad scenes and controller keys are refused before the output folder is touched.
     let scenes = prepare(scenes_dir, overrides).map_err(Failure::from)?;
     output::ready_dir(out)?;
-    let progress = Progress::new(scenes.len(), "scenes");
+    let progress = Progress::new(run_count(&scenes), "runs");
     let on_done = |n: usize, total: usize| progress.done(n, total);
     let on_run = |r: &ReplayRun| write_run(r, out, plots);
     let replay = replay(&ReplayOptions {
@@ -56,6 +58,7 @@ pub fn run(
         }
         print_tables(&runs, band_mm);
         print_verdicts(&replay.verdicts);
+        print_ledger(&replay.ledger);
         let sc = &replay.scores;
         println!(
             "\nAgainst the paper: Spearman ρ of Table 3's ISE sums {}, settling pattern {} of {} (both axes right), claims {} of {}",
@@ -68,6 +71,13 @@ pub fn run(
             sc.claims_hold,
             replay.verdicts.len()
         );
+        let hold = |signal: bool| {
+            let of = replay.ledger.iter().filter(|e| !signal || e.signal);
+            let n = of.clone().count();
+            (of.filter(|e| e.holds).count(), n)
+        };
+        let ((all, of), (sig, sig_of)) = (hold(false), hold(true));
+        println!("The ledger: {all} of {of} claims hold; signal claims {sig} of {sig_of}");
         println!(
             "\nrecordings: {}/figNN_<name>.rrd (open with `rerun FILE`), tables: .csv",
             out.display()
@@ -140,23 +150,49 @@ fn print_tables(runs: &[RunResult], band_mm: f64) {
             cell(ps.map(|s| s[3]), 2),
         );
     }
-    println!("\nAlso measured");
     println!(
-        "{:<8} | {:>10} {:>10} | {:>8} {:>9} | {:>9} {:>9} | {:>8}",
-        "", "overshoot x", "y %", "stalls", "stalled s", "dropouts", "rejected", "end"
+        "\nAlso measured (settled RMS Δu: the arms' per-period change while the true ball is inside the ±{band_mm} mm band)"
+    );
+    println!(
+        "{:<8} | {:>10} {:>10} | {:>14} {:>6} | {:>8} {:>9} | {:>9} {:>9} | {:>8}",
+        "",
+        "overshoot x",
+        "y %",
+        "settled RMS Δu x",
+        "y °",
+        "stalls",
+        "stalled s",
+        "dropouts",
+        "rejected",
+        "end"
     );
     for r in runs {
         let m = &r.metrics;
         println!(
-            "{:<8} | {:>11.1} {:>10.1} | {:>8} {:>9.1} | {:>9} {:>9} | {:>8}",
+            "{:<8} | {:>11.1} {:>10.1} | {:>16} {:>6} | {:>8} {:>9.1} | {:>9} {:>9} | {:>8}",
             r.controller.to_uppercase(),
             m.overshoot_pct.x,
             m.overshoot_pct.y,
+            cell(m.settled_rms_du_deg.x, 2),
+            cell(m.settled_rms_du_deg.y, 2),
             m.stalls,
             m.stalled_s,
             m.panel_dropouts,
             m.rejected_samples,
             r.end.as_str()
+        );
+    }
+    if let Some(m) = runs
+        .iter()
+        .find(|r| r.controller == "mpc3")
+        .map(|r| &r.metrics)
+    {
+        println!(
+            "MPC3: settled RMS Δu {} / {} °, overshoot {:.1} / {:.1} % (§5: \"no oscillations and no overshoot\")",
+            cell(m.settled_rms_du_deg.x, 2),
+            cell(m.settled_rms_du_deg.y, 2),
+            m.overshoot_pct.x,
+            m.overshoot_pct.y
         );
     }
 }
@@ -171,5 +207,23 @@ fn print_verdicts(v: &[Verdict]) {
             v.claim,
             v.measured
         );
+    }
+}
+
+fn print_ledger(ledger: &[Entry]) {
+    println!(
+        "\nThe paper's ledger: every statement about behaviour, checked (* = signal claim, what a plant model must never break)"
+    );
+    for e in ledger {
+        println!(
+            "  {} {}{:<22} {:<15} {}",
+            if e.holds { "yes" } else { "NO " },
+            if e.signal { '*' } else { ' ' },
+            e.section,
+            e.controller,
+            e.claim
+        );
+        println!("        measured:  {} — {}", e.measured, e.metric);
+        println!("        threshold: {}", e.threshold);
     }
 }

@@ -321,6 +321,22 @@ fn replay_writes_nine_recordings_and_both_tables() {
     // The paper's own numbers are printed beside the twin's, and the scores against them.
     assert!(text.contains("373.7") && text.contains("2.17"), "{text}");
     assert!(text.contains("Spearman ρ of Table 3"), "{text}");
+    // The ledger: every claim with its section and threshold, and MPC3's arms and overshoot.
+    let ledger = text
+        .split("The paper's ledger")
+        .nth(1)
+        .expect("the ledger is printed");
+    let claims = ledger
+        .lines()
+        .filter(|l| l.starts_with("  yes ") || l.starts_with("  NO  "))
+        .count();
+    assert!(claims >= 18, "{claims} claims: {ledger}");
+    assert_eq!(ledger.matches("threshold: ").count(), claims, "{ledger}");
+    assert!(
+        ledger.contains("§4.1") && ledger.contains("§5, Fig. 5"),
+        "{ledger}"
+    );
+    assert!(text.contains("MPC3: settled RMS Δu "), "{text}");
     let mut rrd = 0;
     let mut csv = 0;
     for e in std::fs::read_dir(&dir).unwrap() {
@@ -488,6 +504,22 @@ fn replay_set_changes_the_shared_lab_and_keeps_the_controllers() {
         .find(|r| r["controller"] == "mpc2")
         .unwrap();
     assert_eq!(verdict["holds"], false);
+    // The ledger: the nine table-level claims and the signal and variant ones, each whole.
+    let ledger = v["ledger"].as_array().unwrap();
+    assert!(ledger.len() >= 18, "{}", ledger.len());
+    for e in ledger {
+        for key in ["section", "claim", "metric", "threshold", "measured"] {
+            assert!(!e[key].as_str().unwrap().is_empty(), "{key}: {e}");
+        }
+        assert!(e["holds"].is_boolean() && e["signal"].is_boolean(), "{e}");
+    }
+    let table = ledger
+        .iter()
+        .filter(|e| e["signal"] == false && e["runs"] == "figures");
+    assert_eq!(table.count(), 9);
+    assert!(ledger.iter().filter(|e| e["signal"] == true).count() >= 8);
+    assert_eq!(v["ledger_runs"].as_array().unwrap().len(), 9);
+    assert_eq!(v["scores"]["ledger"]["of"], ledger.len());
 
     let controller = ballplate(&["replay", "--set", "controller.preset=lqr2"]);
     assert_bad_input(&controller, &["controller.preset", "own controller"]);

@@ -15,6 +15,7 @@ pub mod fault_outcome;
 pub mod fault_table;
 pub mod faults;
 pub mod files;
+pub mod ledger;
 pub mod metrics;
 pub mod overrides;
 pub mod paper;

@@ -1,10 +1,13 @@
 //! Replaying the paper: every figure scene on the twin, Tables 3 and 4 beside the paper's, a
-//! verdict per claim and the scores of the whole (Spearman's ρ of Table 3's ISE sums, the
-//! settle / never-settle pattern of Table 4, the claims that hold). A set of overrides replays
-//! the paper on another lab (the same change in every scene; controller keys are refused).
+//! verdict per claim, the scores of the whole (Spearman's ρ of Table 3's ISE sums, the
+//! settle / never-settle pattern of Table 4, the claims that hold) and the paper's ledger
+//! ([`crate::ledger`]), for which the replay also makes the ledger's nine variant runs. A set
+//! of overrides replays the paper on another lab (the same change in every scene, variants
+//! included; controller keys are refused).
 
 use crate::backend::Backend;
 use crate::error::LabError;
+use crate::ledger::{self, Entry};
 use crate::metrics::Metrics;
 use crate::overrides::{Override, load_scene, parse_scene};
 use crate::paper;
@@ -30,7 +33,8 @@ pub struct ReplayOptions<'a> {
     /// Called with each finished run (not one a stop cut short), from the worker that ran it:
     /// the shell writes its files here.
     pub on_run: &'a (dyn Fn(&ReplayRun) -> Result<(), LabError> + Sync),
-    /// Called after each finished run with (done, total).
+    /// Called after each finished run, the figures' and the ledger's variants', with (done,
+    /// total).
     pub progress: &'a (dyn Fn(usize, usize) + Sync),
 }
 
@@ -68,14 +72,36 @@ pub struct Replay {
     pub verdicts: Vec<Verdict>,
     /// The scores against the paper.
     pub scores: Scores,
+    /// The ledger's variant runs (name, run), in ledger order.
+    pub variants: Vec<(String, RunResult)>,
+    /// Every statement of the paper about behaviour, checked.
+    pub ledger: Vec<Entry>,
+}
+
+/// Runs a replay makes: the figures' and the ledger's variants' (`figures` of them with every
+/// figure present).
+pub fn run_count(figures: &[(String, Scene)]) -> usize {
+    figures.len() + ledger::variants::scenes(figures).len()
 }
 
 /// Runs every paper figure scene. A stop ends it with [`LabError::interrupted`], naming the
 /// scenes kept (passed to `on_run`), cut short and not started.
 pub fn replay(o: &ReplayOptions<'_>) -> Result<Replay, LabError> {
     let scenes = prepare(o.scenes, o.overrides)?;
-    let results =
-        crate::parallel::map_until_stop(&scenes, o.jobs, o.stop, o.progress, |(stem, scene)| {
+    // The figures first, then the variants (same pool: the variants are as long as the
+    // figures they change, and idle workers take them).
+    let variant_scenes = ledger::variants::scenes(&scenes);
+    let all: Vec<(&String, &Scene, bool)> = scenes
+        .iter()
+        .map(|(n, s)| (n, s, true))
+        .chain(variant_scenes.iter().map(|(n, s)| (n, s, false)))
+        .collect();
+    let results = crate::parallel::map_until_stop(
+        &all,
+        o.jobs,
+        o.stop,
+        o.progress,
+        |(stem, scene, figure)| {
             let options = RunOptions {
                 stop: o.stop,
                 ..RunOptions::default()
@@ -86,30 +112,42 @@ pub fn replay(o: &ReplayOptions<'_>) -> Result<Replay, LabError> {
                 return Ok::<_, LabError>(None);
             }
             let run = ReplayRun {
-                stem: stem.clone(),
-                scene: scene.clone(),
+                stem: stem.to_string(),
+                scene: (*scene).clone(),
                 result: r,
             };
             // A finished run is written whole, even if a stop comes meanwhile: it takes
-            // milliseconds.
-            (o.on_run)(&run)?;
+            // milliseconds. The variants are measured, not written.
+            if *figure {
+                (o.on_run)(&run)?;
+            }
             Ok(Some(run))
-        })?;
+        },
+    )?;
     let mut runs = Vec::new();
+    let mut variants = Vec::new();
     let (mut kept, mut cut, mut not_started) = (Vec::new(), Vec::new(), Vec::new());
-    for ((stem, _), r) in scenes.iter().zip(results) {
-        match r {
-            None => not_started.push(stem.as_str()),
-            Some(r) => match r? {
-                Some(r) => {
-                    kept.push(stem.as_str());
-                    runs.push(r);
-                }
-                None => cut.push(stem.as_str()),
-            },
+    let mut variants_unfinished = 0;
+    for ((stem, _, figure), r) in all.iter().zip(results) {
+        let finished = match r {
+            None if *figure => {
+                not_started.push(stem.as_str());
+                continue;
+            }
+            None => None,
+            Some(r) => r?,
+        };
+        match (finished, figure) {
+            (Some(r), true) => {
+                kept.push(stem.as_str());
+                runs.push(r);
+            }
+            (None, true) => cut.push(stem.as_str()),
+            (Some(r), false) => variants.push((r.stem, r.result)),
+            (None, false) => variants_unfinished += 1,
         }
     }
-    if !cut.is_empty() || !not_started.is_empty() {
+    if !cut.is_empty() || !not_started.is_empty() || variants_unfinished > 0 {
         let mut m = format!("kept {} of {} scenes", kept.len(), scenes.len());
         if let Some(out) = o.out {
             m.push_str(&format!(" in {}", out.display()));
@@ -123,18 +161,31 @@ pub fn replay(o: &ReplayOptions<'_>) -> Result<Replay, LabError> {
         if !not_started.is_empty() {
             m.push_str(&format!("; not started: {}", not_started.join(", ")));
         }
+        if variants_unfinished > 0 {
+            m.push_str(&format!(
+                "; the ledger's variant runs not finished: {variants_unfinished} of {}",
+                variant_scenes.len()
+            ));
+        }
         return Err(LabError::interrupted(m));
     }
     let named: Vec<(String, Metrics)> = runs
         .iter()
         .map(|r| (r.result.controller.clone(), r.result.metrics.clone()))
         .collect();
+    let variant_metrics: Vec<(String, Metrics)> = variants
+        .iter()
+        .map(|(n, r)| (n.clone(), r.metrics.clone()))
+        .collect();
     let verdicts = verdicts(&named);
     let scores = scores(&runs, &verdicts);
+    let ledger = ledger::ledger(&named, &variant_metrics);
     Ok(Replay {
         runs,
         verdicts,
         scores,
+        variants,
+        ledger,
     })
 }
 
@@ -151,11 +202,23 @@ impl Replay {
                 "settling_s": p.settling.map(|s| serde_json::json!({"x": {"avg": s[0], "max": s[1]}, "y": {"avg": s[2], "max": s[3]}})),
             })).collect::<Vec<_>>(),
             "verdicts": self.verdicts,
+            "ledger": self.ledger,
+            "ledger_runs": self.variants.iter().map(|(name, r)| {
+                let mut j = r.to_json();
+                j["name"] = name.as_str().into();
+                j
+            }).collect::<Vec<_>>(),
             "scores": {
                 "spearman_ise": s.spearman.ok(),
                 "spearman_ise_undefined": s.spearman.err().map(|u| u.as_str()),
                 "settling_pattern": {"right": s.pattern_right, "of": s.pattern_of},
                 "claims": {"hold": s.claims_hold, "of": self.verdicts.len()},
+                "ledger": {
+                    "hold": self.ledger.iter().filter(|e| e.holds).count(),
+                    "of": self.ledger.len(),
+                    "signal_hold": self.ledger.iter().filter(|e| e.signal && e.holds).count(),
+                    "signal_of": self.ledger.iter().filter(|e| e.signal).count(),
+                },
             },
             "overrides": overrides.iter().map(ToString::to_string).collect::<Vec<_>>(),
         })

@@ -37,6 +37,9 @@ def test_replay_equals_the_command_line(tmp_path):
     got = r.json
     assert strip(got) == strip(want)
     assert got["scores"] == want["scores"] == r.scores
+    # The paper's ledger passes through whole: every claim with its section and threshold.
+    assert r.ledger == want["ledger"] and len(r.ledger) >= 18
+    assert {"section", "claim", "metric", "threshold", "measured", "holds", "signal"} <= set(r.ledger[0])
     # The same files, byte for byte.
     for f in sorted((tmp_path / "cli").glob("*.csv")):
         assert (tmp_path / "py" / f.name).read_bytes() == f.read_bytes(), f.name

@@ -71,6 +71,13 @@ class Replay:
         """Each claim of the paper judged on the runs."""
         return self.json["verdicts"]
 
+    @property
+    def ledger(self) -> list[dict]:
+        """The paper's ledger: every statement about behaviour, each with ``section``,
+        ``claim``, ``metric``, ``threshold``, ``measured``, ``holds`` and ``signal`` (a claim a
+        plant model must never break)."""
+        return self.json["ledger"]
+
     def _paper(self) -> dict[str, dict]:
         return {p["controller"]: p for p in self.json["paper"]}
 

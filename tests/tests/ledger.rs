@@ -1,0 +1,80 @@
+//! The paper's ledger on the twin (`ballplate_lab::ledger`): its signal claims hold where the
+//! readings are clean and break where the panel's slow read noise shakes the arms, and the
+//! loop variants it runs behave as their claims need to be judged.
+
+use ballplate_lab::ledger::{Entry, signals, variants};
+use ballplate_lab::metrics::Metrics;
+use ballplate_lab::overrides::{Override, parse};
+use ballplate_lab::run;
+
+fn metrics(figure: &str, extra: &[&str]) -> Metrics {
+    let extra: Vec<Override> = extra.iter().map(|o| parse(o).unwrap()).collect();
+    let scene = ballplate_tests::paper_on_ideal_lab(figure, &extra);
+    run(&scene, None).unwrap().metrics
+}
+
+fn claim<'a>(e: &'a [Entry], part: &str) -> &'a Entry {
+    e.iter()
+        .find(|e| e.claim.contains(part))
+        .unwrap_or_else(|| panic!("no claim with {part}: {e:?}"))
+}
+
+#[test]
+fn mpc3s_arms_are_still_on_the_ideal_lab_and_shake_under_slow_panel_noise() {
+    let (clean, noisy) = std::thread::scope(|s| {
+        let clean = s.spawn(|| metrics("fig05_mpc3", &[]));
+        // The slow read noise's largest value (20 counts, 1.6 mm on x): interference the mean
+        // of a period does not average away.
+        let noisy = s.spawn(|| metrics("fig05_mpc3", &["plant.panel.slow_noise_counts=20"]));
+        (clean.join().unwrap(), noisy.join().unwrap())
+    });
+    let on = |m: &Metrics| signals::entries(&[("mpc3".to_string(), m.clone())]);
+    let (c, n) = (on(&clean), on(&noisy));
+    for part in ["arms are still", "eliminate all measurement errors"] {
+        assert!(
+            claim(&c, part).holds,
+            "ideal lab, {part}: {:?}",
+            claim(&c, part)
+        );
+        assert!(
+            !claim(&n, part).holds,
+            "slow noise, {part}: {:?}",
+            claim(&n, part)
+        );
+    }
+    let du = |m: &Metrics| signals::larger(m.settled_rms_du_deg).unwrap();
+    assert!(
+        du(&noisy) > 4.0 * du(&clean),
+        "{} vs {}",
+        du(&noisy),
+        du(&clean)
+    );
+}
+
+#[test]
+fn the_derivative_on_the_measurement_shakes_the_pids_arms_on_a_noisy_reading() {
+    // The ideal lab's reading is the mean of 50 samples of white noise (about 0.02 mm): there
+    // is little for a derivative to amplify. With the slow read noise there is.
+    let noisy = ["plant.panel.slow_noise_counts=20"];
+    let (estimate, measurement) = std::thread::scope(|s| {
+        let e = s.spawn(|| metrics("fig09_pid", &noisy));
+        let m = s.spawn(|| {
+            let extra: Vec<Override> = noisy.iter().map(|o| parse(o).unwrap()).collect();
+            let base = ballplate_tests::paper_on_ideal_lab("fig09_pid", &extra);
+            let scene = variants::Change::DerivativeOnMeasurement.apply(base);
+            run(&scene, None).unwrap().metrics
+        });
+        (e.join().unwrap(), m.join().unwrap())
+    });
+    let du = |m: &Metrics| signals::larger(m.settled_rms_du_deg).unwrap();
+    assert!(
+        du(&measurement) > 2.0 * du(&estimate) && du(&measurement) > signals::DEAD_BAND_DEG,
+        "measurement {} vs estimate {}",
+        du(&measurement),
+        du(&estimate)
+    );
+    let figures = [("pid".to_string(), estimate)];
+    let variant = [("pid_derivative_on_measurement".to_string(), measurement)];
+    let e = variants::entries(&figures, &variant);
+    assert!(claim(&e, "vibrate strongly").holds, "{e:?}");
+}
