@@ -530,6 +530,35 @@ fn replay_set_changes_the_shared_lab_and_keeps_the_controllers() {
 }
 
 #[test]
+fn the_pids_derivative_is_on_the_estimate_or_the_measurement_and_only_for_a_pid() {
+    let scene = "scenes/paper/fig09_pid.toml";
+    let typo = ballplate(&["run", scene, "--set", "controller.derivative=speed"]);
+    assert_bad_input(
+        &typo,
+        &["controller.derivative", "\"measurement\"", "speed"],
+    );
+    let mpc = ballplate(&[
+        "run",
+        "scenes/paper/fig05_mpc3.toml",
+        "--set",
+        "controller.derivative=measurement",
+    ]);
+    assert_bad_input(&mpc, &["controller.derivative", "mpc3"]);
+    // The key runs, and the measurement's derivative is another run than the estimate's.
+    let short = "duration_s=5";
+    let run = |d: &str| {
+        let d = format!("controller.derivative={d}");
+        json(&ballplate(&[
+            "run", scene, "--json", "--set", short, "--set", &d,
+        ]))
+    };
+    let (est, meas) = (run("estimate"), run("measurement"));
+    let default = json(&ballplate(&["run", scene, "--json", "--set", short]));
+    assert_eq!(est["ise"], default["ise"]);
+    assert_ne!(meas["ise"], est["ise"]);
+}
+
+#[test]
 fn replay_says_a_ranking_of_ties_is_undefined() {
     // A ball too light for the panel to register: no reading in any run, nine equal ISE sums,
     // so Table 3's ordering has nothing to compare. That is said, never printed as NaN.
