@@ -85,6 +85,9 @@ pub struct Fit {
     pub predictions: Vec<interval::Prediction>,
     /// What they predict for the metrics of every `[[prediction]]` scene.
     pub scene_predictions: Vec<predict::ScenePrediction>,
+    /// The ledger's variant runs on the fitted plant (name, metrics), when all nine of the
+    /// paper's figures are observed ([`report::paper_figure_scenes`]).
+    pub variant_runs: Vec<(String, ballplate_lab::metrics::Metrics)>,
     /// The seed of the search.
     pub seed: u64,
     /// The values came from a search (false: given, [`assess`]).
@@ -279,6 +282,30 @@ pub fn values_in_plant_file(
     values_in(cal, &overrides).map_err(|e| format!("{}: {e}", plant.display()))
 }
 
+/// The ledger's variant runs (`ballplate_lab::ledger::variants`) on the plant `values`, when
+/// `cal` observes all nine of the paper's figures; none otherwise.
+fn variant_runs(
+    cal: &Calibration,
+    values: &[f64],
+) -> Result<Vec<(String, ballplate_lab::metrics::Metrics)>, String> {
+    let figures = report::paper_figure_scenes(cal);
+    if figures.len() != ballplate_lab::paper::SCENES.len() {
+        return Ok(Vec::new());
+    }
+    let scenes = figures
+        .iter()
+        .map(|(stem, i)| Ok((stem.clone(), cal.scene_with(*i, values).map_err(|e| e.0)?)))
+        .collect::<Result<Vec<_>, String>>()?;
+    ballplate_lab::ledger::variants::scenes(&scenes)
+        .par_iter()
+        .map(|(name, scene)| {
+            ballplate_lab::runner::run(scene, None)
+                .map(|r| (name.clone(), r.metrics))
+                .map_err(|e| format!("{}: {e}", scene.name))
+        })
+        .collect()
+}
+
 /// Called before each evaluation of the assessment: counts it, or refuses it (a stop).
 pub type Tick<'a> = dyn Fn() -> Result<(), String> + Sync + 'a;
 
@@ -323,6 +350,7 @@ fn assess_values(
         tick()?;
     }
     let scene_predictions = predict::predict(cal, &plausible)?;
+    let variant_runs = variant_runs(cal, &values)?;
     let sensitivity = cal
         .fit
         .iter()
@@ -358,6 +386,7 @@ fn assess_values(
             + interval_evaluations,
         pruned: 0,
         skipped_runs: 0,
+        variant_runs,
         best,
         sensitivity,
         intervals,

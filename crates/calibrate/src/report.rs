@@ -136,6 +136,10 @@ pub struct Report {
     /// figure scenes are observed (a claim compares controllers: "MPC3 the best" means
     /// nothing on a subset), empty otherwise.
     pub claims: Vec<Verdict>,
+    /// The paper's ledger on the calibrated plant (the figure runs of the first seed and the
+    /// ledger's variant runs): judged, like `claims`, only when all nine figures are observed.
+    /// A model that breaks a signal claim is not one to adopt, whatever its fit.
+    pub ledger: Vec<ballplate_lab::ledger::Entry>,
     /// How many of the paper's nine figure scenes the observations cover.
     pub paper_figures: usize,
     /// The fitted plant as a scene fragment (TOML).
@@ -351,6 +355,11 @@ impl Report {
             } else {
                 Vec::new()
             },
+            ledger: if paper_figures_observed(cal) == ballplate_lab::paper::SCENES.len() {
+                ballplate_lab::ledger::ledger(&named, &fit.variant_runs)
+            } else {
+                Vec::new()
+            },
             paper_figures: paper_figures_observed(cal),
             plant_toml,
             suggestions: Vec::new(),
@@ -438,6 +447,23 @@ impl Report {
                 s,
                 "- settling flags right (held out, predicted): **{} of {}**",
                 self.settle_flags_held_out.right, self.settle_flags_held_out.of
+            );
+        }
+        if !self.ledger.is_empty() {
+            let signal: Vec<_> = self.ledger.iter().filter(|e| e.signal).collect();
+            let broken = signal.iter().filter(|e| !e.holds).count();
+            let _ = writeln!(
+                s,
+                "- the paper's ledger: **{} of {}** claims hold; signal claims **{} of {}**{}",
+                self.ledger.iter().filter(|e| e.holds).count(),
+                self.ledger.len(),
+                signal.len() - broken,
+                signal.len(),
+                if broken > 0 {
+                    " (a model that breaks one is not adopted)"
+                } else {
+                    ""
+                }
             );
         }
         if !self.claims.is_empty() {
@@ -632,6 +658,26 @@ impl Report {
                 let _ = writeln!(s, "| `{}` | {:.0} % |", c.scene, 100.0 * c.width_after);
             }
         }
+        if !self.ledger.is_empty() {
+            let _ = writeln!(
+                s,
+                "\n## The paper's ledger on the calibrated plant\n\n\
+                 Signal claims (`*`) are what a plant model must not break.\n"
+            );
+            for e in &self.ledger {
+                let _ = writeln!(
+                    s,
+                    "- {} {}{} **{}** {}: {} (threshold: {})",
+                    if e.holds { "yes" } else { "no" },
+                    if e.signal { "*" } else { "" },
+                    e.section,
+                    e.controller,
+                    e.claim,
+                    e.measured,
+                    e.threshold
+                );
+            }
+        }
         if !self.claims.is_empty() {
             let _ = writeln!(s, "\n## The paper's claims on the calibrated plant\n");
             for c in &self.claims {
@@ -650,29 +696,38 @@ impl Report {
 }
 
 /// How many of the paper's figure scenes are among the scenes `cal` observes with metric
-/// targets: a scene counts when it reads, with the same base overrides, as the same scene as
-/// one of the paper's (whatever its file is called).
+/// targets ([`paper_figure_scenes`]).
 fn paper_figures_observed(cal: &Calibration) -> usize {
+    paper_figure_scenes(cal).len()
+}
+
+/// The paper's figure scenes among the scenes `cal` observes with metric targets, as (stem,
+/// index into [`Calibration::scenes`]): a scene counts when it reads, with the same base
+/// overrides, as the same scene as one of the paper's (whatever its file is called).
+pub fn paper_figure_scenes(cal: &Calibration) -> Vec<(String, usize)> {
     let as_run = |s: &ballplate_lab::scene::Scene| {
         let mut s = s.clone();
         s.name.clear();
         s.to_toml().ok()
     };
-    let observed: Vec<Option<String>> = cal
+    let observed: Vec<(usize, Option<String>)> = cal
         .targets
         .iter()
-        .map(|t| as_run(&cal.scenes[t.scene].scene))
+        .map(|t| (t.scene, as_run(&cal.scenes[t.scene].scene)))
         .collect();
     ballplate_lab::paper::SCENES
         .iter()
-        .filter(|(stem, text)| {
+        .filter_map(|(stem, text)| {
             let path = std::path::Path::new("scenes/paper").join(format!("{stem}.toml"));
-            overrides::parse_scene(text, &path, &cal.base)
+            let paper = overrides::parse_scene(text, &path, &cal.base)
                 .ok()
-                .and_then(|p| as_run(&p))
-                .is_some_and(|p| observed.iter().flatten().any(|o| *o == p))
+                .and_then(|p| as_run(&p))?;
+            let (i, _) = observed
+                .iter()
+                .find(|(_, o)| o.as_deref() == Some(paper.as_str()))?;
+            Some((stem.to_string(), *i))
         })
-        .count()
+        .collect()
 }
 
 /// Reads `text` back as a plant file and checks that it gives the fitted plant.

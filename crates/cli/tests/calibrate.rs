@@ -379,9 +379,87 @@ fn the_papers_claims_are_judged_only_with_all_nine_figures() {
     let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(report["paper_figures"], 1, "{report}");
     assert_eq!(report["claims"], serde_json::json!([]), "{report}");
+    assert_eq!(report["ledger"], serde_json::json!([]), "{report}");
     let md = std::fs::read_to_string(out_dir.join("report.md")).unwrap();
     assert!(md.contains("not judged"), "{md}");
     assert!(!md.contains("claims that hold"), "{md}");
+}
+
+#[test]
+fn with_all_nine_figures_the_report_judges_the_papers_ledger() {
+    // Table 3's x ISE of every figure, one parameter, at given values: the assessment alone.
+    let d = scratch("nine_figures");
+    let mut targets = String::new();
+    for (stem, ise) in [
+        ("fig03_mpc1", 881.5),
+        ("fig04_mpc2", 1274.5),
+        ("fig05_mpc3", 373.7),
+        ("fig07_pi", 7327.9),
+        ("fig08_pd", 1662.7),
+        ("fig09_pid", 483.9),
+        ("fig10_lqr1", 692.3),
+        ("fig11_lqr2", 684.3),
+        ("fig12_lqr3", 676.0),
+    ] {
+        let scene = common::repo().join(format!("scenes/paper/{stem}.toml"));
+        targets.push_str(&format!(
+            "[[target]]\nscene = \"{}\"\nmetric = \"ise.x\"\nvalue = {ise}\n",
+            scene.display()
+        ));
+    }
+    let cal = write(&d, "cal.toml", &format!("{FIT}\n{targets}"));
+    let plant = write(&d, "plant.toml", "[plant.ball]\nviscous_rolling_s = 0.2\n");
+    let out_dir = d.join("out");
+    let o = ballplate(&[
+        "calibrate",
+        &cal,
+        "--at",
+        &plant,
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--jobs",
+        "2",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(report["paper_figures"], 9, "{report}");
+    let ledger = report["ledger"].as_array().unwrap();
+    assert!(ledger.len() >= 18, "{} claims", ledger.len());
+    for e in ledger {
+        for field in ["section", "claim", "metric", "threshold", "measured"] {
+            assert!(
+                e[field].as_str().is_some_and(|s| !s.is_empty()),
+                "{field} of {e}"
+            );
+        }
+    }
+    let signal = ledger.iter().filter(|e| e["signal"] == true).count();
+    assert!(signal >= 8, "{signal} signal claims");
+    // The variant runs were made on the fitted plant: the P sweep is judged.
+    assert!(
+        ledger
+            .iter()
+            .any(|e| e["controller"].as_str() == Some("P") && e["runs"] != "figures"),
+        "{ledger:?}"
+    );
+    // The nine table-level claims are the report's `claims`, verdict for verdict.
+    let claims = report["claims"].as_array().unwrap();
+    let table: Vec<_> = ledger.iter().filter(|e| e["signal"] == false).collect();
+    assert_eq!(
+        claims.iter().filter(|c| c["holds"] == true).count(),
+        table
+            .iter()
+            .take(claims.len())
+            .filter(|e| e["holds"] == true)
+            .count()
+    );
+    let md = std::fs::read_to_string(out_dir.join("report.md")).unwrap();
+    assert!(
+        md.contains("## The paper's ledger on the calibrated plant"),
+        "{md}"
+    );
+    assert!(md.contains("signal claims"), "{md}");
 }
 
 #[test]
