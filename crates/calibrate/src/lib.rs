@@ -145,7 +145,8 @@ pub fn calibrate_until(
         let searched = problem.evaluations.load(Ordering::Relaxed);
         let pruned = problem.pruned.load(Ordering::Relaxed);
         let skipped_runs = problem.skipped_runs.load(Ordering::Relaxed);
-        let tick = ticker(planned, searched, best, progress, stop);
+        let resumed = problem.resumed.load(Ordering::Relaxed);
+        let tick = ticker(planned, searched, resumed, best, progress, stop);
         let mut fit = assess_values(cal, values, Some(searched), seed, &tick, journal)?;
         fit.pruned = pruned;
         fit.skipped_runs = skipped_runs;
@@ -176,6 +177,7 @@ pub fn search(
 fn ticker<'a>(
     planned: usize,
     done: usize,
+    resumed: usize,
     best: f64,
     progress: &'a (dyn Fn(Progress) + Sync),
     stop: Option<&'a AtomicBool>,
@@ -192,6 +194,7 @@ fn ticker<'a>(
             pruned: 0,
             skipped_runs: 0,
             planned,
+            resumed,
             best,
         });
         Ok(())
@@ -224,7 +227,7 @@ pub fn assess_until(
         ));
     }
     let pool = worker_pool(jobs)?;
-    let tick = ticker(assessment_evaluations(cal), 0, f64::NAN, progress, stop);
+    let tick = ticker(assessment_evaluations(cal), 0, 0, f64::NAN, progress, stop);
     pool.install(|| assess_values(cal, values, None, 0, &tick, journal))
 }
 

@@ -30,6 +30,9 @@ pub struct Progress {
     pub skipped_runs: usize,
     /// Evaluations the search plans in all.
     pub planned: usize,
+    /// Of the evaluations done, those of whole generations read back from a journal (no run):
+    /// a time to finish counts only the others.
+    pub resumed: usize,
     /// The best objective so far (NaN when no search runs: an assessment at given values).
     pub best: f64,
 }
@@ -42,6 +45,10 @@ pub(super) struct Problem<'a> {
     pub pruned: AtomicUsize,
     pub skipped_runs: AtomicUsize,
     pub generations: AtomicUsize,
+    /// Seeds (or whole evaluations) run, not read from the journal.
+    runs_started: AtomicUsize,
+    /// Evaluations of generations that needed no run.
+    pub resumed: AtomicUsize,
     pub planned: usize,
     pub best: Mutex<f64>,
     pub progress: &'a (dyn Fn(Progress) + Sync),
@@ -69,6 +76,8 @@ impl<'a> Problem<'a> {
             pruned: AtomicUsize::new(0),
             skipped_runs: AtomicUsize::new(0),
             generations: AtomicUsize::new(0),
+            runs_started: AtomicUsize::new(0),
+            resumed: AtomicUsize::new(0),
             planned,
             best: Mutex::new(f64::INFINITY),
             progress,
@@ -91,6 +100,7 @@ impl<'a> Problem<'a> {
         if self.stop.is_some_and(|s| s.load(Ordering::SeqCst)) {
             return Err(STOPPED.into());
         }
+        self.runs_started.fetch_add(1, Ordering::Relaxed);
         Ok(())
     }
 
@@ -99,9 +109,15 @@ impl<'a> Problem<'a> {
     pub fn generation(&self, units: &[Vec<f64>], bound: Bound<'_>) -> Result<Vec<f64>, String> {
         let points: Vec<Vec<f64>> = units.iter().map(|u| self.values(u)).collect();
         let bound = if self.cal.prune { bound } else { Bound::None };
+        let runs_before = self.runs_started.load(Ordering::Relaxed);
         let outcomes = generation::evaluate(self.cal, &points, bound, self.journal, &|| {
             self.before_run()
         })?;
+        let read_back = if self.runs_started.load(Ordering::Relaxed) == runs_before {
+            units.len()
+        } else {
+            0
+        };
         let mut best = self
             .best
             .lock()
@@ -119,6 +135,7 @@ impl<'a> Problem<'a> {
             pruned: self.pruned.fetch_add(pruned, Ordering::Relaxed) + pruned,
             skipped_runs: self.skipped_runs.fetch_add(skipped, Ordering::Relaxed) + skipped,
             planned: self.planned,
+            resumed: self.resumed.fetch_add(read_back, Ordering::Relaxed) + read_back,
             best: *best,
         });
         Ok(outcomes.iter().map(|o| o.value).collect())

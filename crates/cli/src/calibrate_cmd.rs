@@ -110,8 +110,9 @@ pub fn run(path: &Path, options: Options<'_>, base: &[Override]) -> Result<(), F
         if quiet_bar && (p.generation > 0 || p.evaluations >= last + step) {
             last_line.store(p.evaluations, std::sync::atomic::Ordering::Relaxed);
             let s = started.elapsed().as_secs_f64();
-            let eta =
-                s / p.evaluations.max(1) as f64 * p.planned.saturating_sub(p.evaluations) as f64;
+            // The rate of the evaluations run here, not of those read back from the journal.
+            let run_here = p.evaluations.saturating_sub(p.resumed).max(1);
+            let eta = s / run_here as f64 * p.planned.saturating_sub(p.evaluations) as f64;
             eprintln!(
                 "calibrate: {phase}, {}/{} evaluations ({} decided early, {} runs skipped), \
                  best objective {:.4}, {s:.0} s, eta {eta:.0} s",
