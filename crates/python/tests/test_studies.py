@@ -181,7 +181,7 @@ def test_calibrate_bad_file_is_value_error(tmp_path):
         ballplate.calibrate(bad, out=None)
 
 
-def test_ctrl_c_stops_a_calibration_and_writes_nothing(tmp_path):
+def test_ctrl_c_stops_a_calibration_and_writes_no_report(tmp_path):
     long = tmp_path / "long.toml"
     long.write_text(CAL.read_text().replace('"steps_2s.toml"', '"long_scene.toml"')
                     .replace("particles = 2", "particles = 8").replace("iterations = 1", "iterations = 20"))
@@ -189,4 +189,5 @@ def test_ctrl_c_stops_a_calibration_and_writes_nothing(tmp_path):
         (DATA / "steps_2s.toml").read_text().replace("duration_s = 2.0", "duration_s = 20.0"))
     with interrupt_after(0.5), pytest.raises(KeyboardInterrupt):
         ballplate.calibrate(long, out=tmp_path / "o", jobs=1)
-    assert not list((tmp_path / "o").iterdir())
+    # No report, only the journal a second call would go on from.
+    assert [p.name for p in (tmp_path / "o").iterdir()] == ["calibration.journal.jsonl"]
