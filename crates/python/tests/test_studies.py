@@ -191,3 +191,28 @@ def test_ctrl_c_stops_a_calibration_and_writes_no_report(tmp_path):
         ballplate.calibrate(long, out=tmp_path / "o", jobs=1)
     # No report, only the journal a second call would go on from.
     assert [p.name for p in (tmp_path / "o").iterdir()] == ["calibration.journal.jsonl"]
+
+
+def test_a_stopped_calibration_goes_on_from_its_journal(tmp_path):
+    # A fit of some seconds: stopped part way, the same call goes on to the report an
+    # uninterrupted one writes, byte for byte; fresh=True starts over and gets it too.
+    medium = tmp_path / "medium.toml"
+    medium.write_text(CAL.read_text().replace('"steps_2s.toml"', '"medium_scene.toml"')
+                      .replace("particles = 2", "particles = 4").replace("iterations = 1", "iterations = 3"))
+    (tmp_path / "medium_scene.toml").write_text(
+        (DATA / "steps_2s.toml").read_text().replace("duration_s = 2.0", "duration_s = 6.0"))
+    ballplate.calibrate(medium, out=tmp_path / "whole", jobs=1)
+    with interrupt_after(0.4), pytest.raises(KeyboardInterrupt):
+        ballplate.calibrate(medium, out=tmp_path / "o", jobs=1)
+    journal = tmp_path / "o" / "calibration.journal.jsonl"
+    assert len(journal.read_text().splitlines()) > 1, "nothing kept before the stop"
+    ballplate.calibrate(medium, out=tmp_path / "o", jobs=1)
+    assert not journal.exists()
+    for name in ("plant.toml", "report.md", "report.json"):
+        assert (tmp_path / "o" / name).read_bytes() == (tmp_path / "whole" / name).read_bytes(), name
+    # A journal of another seed is refused, naming the way out.
+    with interrupt_after(0.4), pytest.raises(KeyboardInterrupt):
+        ballplate.calibrate(medium, out=tmp_path / "o", jobs=1, seed=1)
+    with pytest.raises(ValueError, match="--fresh"):
+        ballplate.calibrate(medium, out=tmp_path / "o", jobs=1, seed=2)
+    ballplate.calibrate(medium, out=tmp_path / "o", jobs=1, seed=2, fresh=True)
