@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""Microsoft's Moab simulator and the ballplate environment, side by side (not run in CI).
+"""Microsoft's Moab simulator and the ballplate environment (``ballplate/BallPlate-v1``), side by
+side (not run in CI).
 
     python bench/moab_side_by_side.py MOAB_DIR [--rounds 5] [--seconds 3]
 

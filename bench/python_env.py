@@ -3,7 +3,8 @@
 
     python bench/python_env.py [--scene scenes/paper/fig05_mpc3.toml] [--rounds 5] [--window 1.0]
 
-Variants, each a loop sending a zero action and resetting at each episode's end:
+Variants, each a loop sending a zero action to ``ballplate/BallPlate-v1`` (``ballplate.ENV_ID``)
+and resetting at each episode's end (the vector env autoresets by itself):
 
 - ``plain``: ``env.step`` through ``gymnasium.make`` (with its checker wrappers);
 - ``vecN``: the Rust-stepped vector env (``gymnasium.make_vec``, ``vector_entry_point``) with

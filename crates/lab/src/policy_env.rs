@@ -333,11 +333,7 @@ impl PolicyEnv {
 
     /// One period with action `a` ∈ [−1, 1]² (clipped; refused when not finite).
     pub fn step(&mut self, a: [f32; 2]) -> Result<PolicyStep, String> {
-        if !a.iter().all(|v| v.is_finite()) {
-            return Err(format!(
-                "action must be two finite numbers in [-1, 1], got {a:?}"
-            ));
-        }
+        check_action(a)?;
         let task = &self.task;
         let e = self
             .episode
@@ -412,6 +408,18 @@ impl PolicyEnv {
     /// The episode so far as a run (trace, metrics; `ballplate_record` writes it).
     pub fn result(&mut self) -> Option<RunResult> {
         self.episode.as_mut().map(|e| e.twin.result())
+    }
+}
+
+/// Refuses an action that is not two finite numbers (a finite one is clipped by the step):
+/// a batch of environments checks every action with it before any twin moves.
+pub fn check_action(a: [f32; 2]) -> Result<(), String> {
+    if a.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(format!(
+            "action must be two finite numbers in [-1, 1], got {a:?}"
+        ))
     }
 }
 

@@ -8,7 +8,6 @@
 #![allow(clippy::useless_conversion)]
 
 mod args;
-mod env;
 mod law;
 mod lockstep;
 mod policy_env;
@@ -37,9 +36,7 @@ fn _ballplate(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<twin::Twin>()?;
     m.add_class::<twin::PresetController>()?;
     m.add_class::<twin::TickRecord>()?;
-    m.add_function(wrap_pyfunction!(env::native_steps, m)?)?;
-    m.add_class::<env::EnvCore>()?;
-    m.add_class::<env::VecCore>()?;
     m.add_class::<policy_env::PolicyEnvCore>()?;
+    m.add_class::<policy_env::PolicyVecCore>()?;
     Ok(())
 }

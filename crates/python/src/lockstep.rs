@@ -182,7 +182,8 @@ where
         self.place.len()
     }
 
-    /// Item `i`, for a call of its own (a reset, a read); `None` past the end.
+    /// Item `i`, for a look of the tests' own; `None` past the end.
+    #[cfg(test)]
     pub fn with<R>(&self, i: usize, f: impl FnOnce(&mut T) -> R) -> Option<R> {
         let &(c, j) = self.place.get(i)?;
         Some(f(&mut lock(&self.shared.chunks[c].slots[j]).item))

@@ -128,3 +128,42 @@ def test_the_readme_example_runs_as_printed():
     assert 0.0 <= info["randomized"]["plant.servo.lag_s[0]"] <= 0.08
     obs, reward, terminated, truncated, info = env.step([0.2, -0.1])
     assert obs.shape == (10,) and 0.0 <= reward <= 1.0
+
+
+def test_v0_is_retired_in_one_line_naming_v1_and_the_twin():
+    for make in (lambda: gym.make("ballplate/BallPlate-v0", scene=str(LQR2)),
+                 lambda: gym.make_vec("ballplate/BallPlate-v0", num_envs=2, scene=str(LQR2))):
+        with pytest.raises(gym.error.DeprecatedEnv) as e:
+            make()
+        message = str(e.value)
+        assert "\n" not in message
+        assert "ballplate/BallPlate-v1" in message and "ballplate.Twin" in message
+
+
+@pytest.mark.parametrize(
+    "randomize, word",
+    [
+        ({"plant.ball.mas_kg": (0.1, 0.2)}, "mas_kg"),
+        ({"controller.lambda": (0.1, 0.2)}, "controller.lambda"),
+        ({"plant.ball.mass_kg": (0.1, -1.0)}, "plant.ball.mass_kg"),
+        ({"plant.ball.mass_kg": (-1.0, 0.1)}, "plant.ball.mass_kg"),
+        ({"plant.ball.mass_kg": (0.1,)}, "plant.ball.mass_kg"),
+        ({"plant.ball.mass_kg": (0.1, float("nan"))}, "plant.ball.mass_kg"),
+        ({"plant.servo.lag_s[0]": (0.01, 2.0)}, "lag_s"),
+    ],
+)
+def test_randomisation_is_checked_at_construction(randomize, word):
+    with pytest.raises(ValueError) as e:
+        make(randomize=randomize)
+    assert word in str(e.value) and "\n" not in str(e.value)
+
+
+def test_rerun_render_records_the_episode(tmp_path):
+    env = make(duration_s=0.5, render_mode="rerun", rrd_dir=tmp_path)
+    env.reset(seed=0)
+    trunc = False
+    while not trunc:
+        *_, trunc, info = env.step(np.zeros(2))
+    assert info["rrd"].endswith("_ep1.rrd")
+    assert (tmp_path / "ballplate_v1_ep1.rrd").stat().st_size > 1000
+    assert not list(tmp_path.glob("*.partial"))

@@ -12,7 +12,7 @@ Observation (float32, 10 entries, ``observation_names``)
     (``integral_x, integral_y``, / 0.05 m·s; it stops on an axis whose action is clipped or
     limited), and u(k-1) / u_max (``u_prev_x, u_prev_y``). Before the ball is first seen and
     while it is lost there is no estimate: all zeros but u(k-1), ``info["estimate"]`` is False,
-    and the loop levels the plate whatever the action. Opt-in, as in v0: ``observe=("raw",)``
+    and the loop levels the plate whatever the action. Opt-in: ``observe=("raw",)``
     appends the period's raw panel samples ``[x_0, y_0, x_1, ...]`` (ADC counts, no touch as 0),
     ``observe=("truth",)`` the privileged ``[x, y, vx, vy, tilt_phi, tilt_theta, servo_phi,
     servo_theta]`` (m, m/s, rad). A policy file observes the first ten entries only.
@@ -45,24 +45,7 @@ import gymnasium as gym
 import numpy as np
 
 from . import _ballplate
-from ._episode import observation_names, parse_observe
-
-_SEED_BOUND = 2**63
-
-
-def _randomize_list(randomize: Mapping[str, Any] | None) -> list[tuple[str, float, float]]:
-    if randomize is None:
-        return []
-    if not isinstance(randomize, Mapping):
-        raise ValueError('randomize must be a dict {"plant.KEY": (lo, hi)}')
-    out = []
-    for key, bounds in randomize.items():
-        try:
-            lo, hi = bounds
-            out.append((str(key), float(lo), float(hi)))
-        except (TypeError, ValueError):
-            raise ValueError(f"randomize: key {key}: bounds must be a pair (lo, hi)") from None
-    return out
+from ._episode import episode_seed, observation_names, parse_observe, randomize_list
 
 
 class BallPlateEnvV1(gym.Env):
@@ -101,7 +84,7 @@ class BallPlateEnvV1(gym.Env):
             start_speed_mm_s=float(start_speed_mm_s),
             setpoint_mm=tuple(float(v) for v in setpoint_mm),
             hold_s=tuple(float(v) for v in hold_s),
-            randomize=_randomize_list(randomize),
+            randomize=randomize_list(randomize),
             distance_scale_m=float(distance_scale_m),
             smoothness=float(smoothness),
             fall_penalty=float(fall_penalty),
@@ -111,9 +94,8 @@ class BallPlateEnvV1(gym.Env):
         self.render_mode = render_mode
         self._rrd_dir = os.fspath(rrd_dir)
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
-        # v0's names of the opt-in blocks, after the policy's ten.
-        self.observation_names = list(self._core.observation_names) + observation_names(
-            self._core.samples_per_period, blocks)[6:]
+        self.observation_names = observation_names(
+            self._core.observation_names, self._core.samples_per_period, blocks)
         n = len(self.observation_names)
         # Entries are scaled to order 1; the estimate is unbounded in principle.
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(n,), dtype=np.float32)
@@ -125,7 +107,7 @@ class BallPlateEnvV1(gym.Env):
         super().reset(seed=seed)
         if options:
             raise ValueError(f"reset options: unknown {sorted(options)}; v1 takes none")
-        draw = int(seed) % 2**64 if seed is not None else int(self.np_random.integers(0, _SEED_BOUND))
+        draw = episode_seed(self.np_random, seed)
         obs, start = self._core.reset(draw)
         start["draw_seed"] = draw
         self._episode += 1

@@ -1,89 +1,87 @@
-"""``gymnasium.make_vec("ballplate/BallPlate-v0", num_envs=N,
-vectorization_mode="vector_entry_point")``: N twins stepped in Rust in one call.
+"""``gymnasium.make_vec("ballplate/BallPlate-v1", num_envs=N,
+vectorization_mode="vector_entry_point", ...)``: N learning environments stepped in Rust, in
+lock-step, in one call.
 
-Each ``step`` hands the (N, 2) actions to the native core, which steps every twin with the
-GIL released and returns the batch of observations, rewards and flags. The twins are split
-once over ``num_threads`` threads (default: one per core), the calling thread stepping the
-first share and each worker its own, spinning briefly between steps instead of sleeping, so
-N = 2 on two cores runs about as fast as two separate processes.
-Observation, action, reward and randomisation are those of :class:`ballplate.env.BallPlateEnv`
-(the same Rust code computes them). Autoreset is Gymnasium 1.x's default, next-step: the step
-after a sub-environment ends resets it (its action is ignored) and returns the first
-observation of its new episode with reward 0 and both flags false. ``reset(seed=S)`` seeds
-sub-environment ``i`` with ``S + i``, so sub-environment ``i`` follows a single env reset
-with ``seed=S + i`` step for step.
+Each ``step`` hands the (N, 2) actions to the native core, which steps every sub-environment
+with the GIL released and returns the batch of observations, rewards, flags and infos. The
+sub-environments are split once over ``num_threads`` threads (default: one per core), the
+calling thread stepping the first share and each worker its own, spinning briefly between
+steps instead of sleeping, so N = 2 on two cores runs about as fast as two separate processes.
+
+Everything else is :class:`ballplate.env_v1.BallPlateEnvV1`'s: the options (``scene``,
+``randomize``, ``duration_s``, ``observe``, …), the observation, action, reward and task,
+computed by the same Rust code; ``info`` carries the single env's fields batched as Gymnasium
+batches them (a value per sub-environment and a ``_key`` mask of those that have it).
+
+Seeds: ``reset(seed=S)`` resets sub-environment ``i`` with ``seed=S + i`` (Gymnasium's
+``SyncVectorEnv`` rule; a list gives each its own), and each sub-environment keeps its own
+generator, seeded as a single env's ``np_random`` is, from which its later episodes are drawn.
+So sub-environment ``i`` steps exactly as ``gymnasium.make(...)`` reset with ``seed=S + i``
+and given the same actions, autoresets included, and its draws (plant, start, set-points) are
+independent of the others'.
+
+Autoreset: Gymnasium 1.x's next-step mode (``AutoresetMode.NEXT_STEP``, the default of
+Gymnasium's own vector envs): the step after a sub-environment's episode ends resets it
+instead of stepping it (its action is ignored) and returns the first observation of its new
+episode with reward 0, both flags false and the reset's info. ``options={"reset_mask": m}``
+resets only the sub-environments of ``m``; v1 takes no other reset option.
 """
 
 from __future__ import annotations
 
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
-from gymnasium import spaces
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from . import _ballplate
-from ._episode import (
-    Randomizer,
-    action_bound,
-    checked_reward_fn,
-    core_options,
-    episode_inputs,
-    observation_names,
-)
+from ._episode import episode_seed
+from .env_v1 import BallPlateEnvV1
 
 
 class BallPlateVectorEnv(VectorEnv):
-    """N ball-on-plate twins stepped together in Rust (see the module's documentation)."""
+    """N ``BallPlate-v1`` environments stepped together in Rust (see the module's documentation)."""
 
     metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
 
-    def __init__(
-        self,
-        num_envs: int = 1,
-        scene=None,
-        *,
-        set=None,
-        plant=None,
-        randomize=None,
-        action_penalty: float = 0.1,
-        reward_fn: Callable[[np.ndarray, np.ndarray, dict], float] | None = None,
-        clip: bool = True,
-        observe=None,
-        num_threads: int | None = None,
-        render_mode: str | None = None,
-    ) -> None:
+    def __init__(self, num_envs: int = 1, scene=None, *, num_threads: int | None = None,
+                 render_mode: str | None = None, **options: Any) -> None:
         if scene is None:
             raise ValueError("scene is required: a scene file's path or its TOML text")
         if render_mode is not None:
             raise ValueError("the vector env does not render; record single envs with render_mode='rerun'")
-        self._observe, kw = core_options(set, plant, action_penalty, clip, observe)
-        # One single core for the spaces and the checks of `randomize`, as the single env has.
-        probe = _ballplate.EnvCore(scene, **kw)
-        self._randomizer = Randomizer(randomize, probe.check_set)
-        self._core = _ballplate.VecCore(int(num_envs), scene, num_threads=num_threads, **kw)
-        self._reward_fn = checked_reward_fn(reward_fn)
+        # One single env checks the options and gives the spaces; the sub-environments are
+        # copies of its core.
+        self._template = BallPlateEnvV1(scene, **options)
+        self._core = _ballplate.PolicyVecCore(self._template._core, int(num_envs), num_threads)
         self.num_envs = int(num_envs)
         self.render_mode = None
-        u = action_bound(probe.u_max)
-        self.single_action_space = spaces.Box(-u, u, shape=(2,), dtype=np.float32)
-        low, high = probe.bounds()
-        self.single_observation_space = spaces.Box(low, high, dtype=np.float32)
+        self.single_action_space = self._template.action_space
+        self.single_observation_space = self._template.observation_space
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
-        self.observation_names = observation_names(probe.samples_per_period, self._observe)
+        self.observation_names = self._template.observation_names
+        self.u_max = self._template.u_max
         self._rngs: list[np.random.Generator | None] = [None] * self.num_envs
         self._started = False
-        self._obs = np.zeros((self.num_envs,) + self.single_observation_space.shape, np.float32)
+        # {i: draw seed} of the sub-environments the next step autoresets, drawn when their
+        # episode ended (nothing touches their generator in between).
+        self._pending: dict[int, int] = {}
 
-    def _reset_one(self, i: int, seed: int | None, options) -> tuple[np.ndarray, dict]:
+    def _rng(self, i: int, seed: int | None) -> np.random.Generator:
+        """Sub-environment ``i``'s generator, (re)seeded as ``Env.reset(seed=seed)`` does."""
         if seed is not None or self._rngs[i] is None:
             self._rngs[i], _ = seeding.np_random(seed)
-        twin_seed, overrides, drawn = episode_inputs(self._rngs[i], seed, self._randomizer, options)
-        obs = self._core.reset_one(i, twin_seed, overrides)
-        return obs, {"seed": twin_seed, "randomized": drawn}
+        return self._rngs[i]
+
+    def _add_start(self, infos: dict, i: int, start: dict, draw: int) -> dict:
+        """The single env's reset info of sub-environment ``i``. Seeds span 64 bits: uint64, so
+        that a row batches them without overflow (an int64 row cannot hold half of them)."""
+        start["seed"] = np.uint64(start["seed"])
+        start["draw_seed"] = np.uint64(draw)
+        return self._add_info(infos, start, i)
 
     def reset(self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed if isinstance(seed, int) else None)
@@ -97,43 +95,38 @@ class BallPlateVectorEnv(VectorEnv):
                 raise ValueError(f"reset: {len(seeds)} seeds for {self.num_envs} environments")
         options = dict(options or {})
         mask = options.pop("reset_mask", None)
+        if options:
+            raise ValueError(f"reset options: unknown {sorted(options)}; v1 takes only reset_mask")
         mask = np.ones(self.num_envs, bool) if mask is None else np.asarray(mask, bool)
+        if mask.shape != (self.num_envs,):
+            raise ValueError(f"reset: reset_mask must have shape ({self.num_envs},), got {mask.shape}")
         if not self._started and not mask.all():
             raise ValueError("reset: the first reset must reset every environment")
+        draws = {int(i): episode_seed(self._rng(int(i), seeds[i]), seeds[i]) for i in np.flatnonzero(mask)}
+        obs, starts = self._core.reset(list(draws.items()))
         infos: dict[str, Any] = {}
-        for i in np.flatnonzero(mask):
-            self._obs[i], info = self._reset_one(int(i), seeds[i], options)
-            infos = self._add_info(infos, info, int(i))
+        for i, start in starts:
+            infos = self._add_start(infos, i, start, draws[i])
+            self._pending.pop(i, None)
         self._started = True
-        return self._obs.copy(), infos
+        return obs, infos
 
     def step(self, actions):
         if not self._started:
             raise RuntimeError("call reset() before step()")
-        # The hot loop: with nothing to restart and no reward function of the user's, a step
-        # is the core's call alone (it keeps the autoreset flags and reads float32 and
-        # float64 arrays as they are).
-        want_details = self._reward_fn is not None
+        # The hot loop: with nothing to restart a step is the core's call alone (it keeps the
+        # autoreset flags, reads float32 and float64 arrays as they are and builds the info).
+        seeds = list(self._pending.items()) if self._pending else None
         try:
-            out = self._core.step(actions, want_details)
+            out = self._core.step(actions, seeds)
         except TypeError:
-            out = self._core.step(np.asarray(actions, dtype=np.float64), want_details)
-        obs, rewards, terminated, truncated, details, ends, restart = out
-        infos: dict[str, Any] = {}
-        if details is not None:
-            error, delta_u = details
-            skip = set(restart)
-            for i in range(self.num_envs):
-                if i not in skip:
-                    info = {"error": error[i], "delta_u": delta_u[i]}
-                    rewards[i] = float(self._reward_fn(obs[i], obs[i, 4:6].astype(np.float64), info))
-        for i, end in ends:
-            infos = self._add_info(infos, {"end": end}, i)
-        for i in restart:
-            obs[i], info = self._reset_one(i, None, None)
-            infos = self._add_info(infos, info, i)
-        self._obs = obs
+            out = self._core.step(np.asarray(actions, dtype=np.float64), seeds)
+        obs, rewards, terminated, truncated, infos, ended, starts = out
+        for i, start in starts:
+            infos = self._add_start(infos, i, start, self._pending[i])
+        self._pending = {i: episode_seed(self._rng(i, None), None) for i in ended}
         return obs, rewards, terminated, truncated, infos
 
     def close_extras(self, **kwargs: Any) -> None:
+        # Dropping the core stops and joins its threads.
         self._core = None
