@@ -1,6 +1,7 @@
 import contextlib
 import os
 import pathlib
+import re
 import shutil
 import signal
 
@@ -43,3 +44,25 @@ def interrupt_after(seconds):
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, alarm)
         signal.signal(signal.SIGINT, old)
+
+
+def readme_block(readme, marker):
+    """The first ```python block after `marker` in `readme`."""
+    text = readme.read_text()
+    block = re.search(r"```python\n(.*?)```", text[text.index(marker):], re.S)
+    assert block, f"{readme}: no python block after {marker!r}"
+    return block.group(1)
+
+
+def run_as_written(code, name, tmp_path):
+    """Runs `code` from `tmp_path`, which holds the repository's scenes/, as a reader would;
+    returns its variables."""
+    (tmp_path / "scenes").symlink_to(SCENES)
+    here = os.getcwd()
+    os.chdir(tmp_path)
+    try:
+        scope: dict = {}
+        exec(compile(code, name, "exec"), scope)
+    finally:
+        os.chdir(here)
+    return scope

@@ -1,37 +1,24 @@
 """ballplate.run(scene, law=f): a Python function as the control law inside the Rust loop."""
 
 import math
-import os
 import pathlib
-import re
 
 import numpy as np
 import pytest
 
 import ballplate
-from conftest import MPC3, ROOT, interrupt_after
+from conftest import MPC3, interrupt_after, readme_block, run_as_written
 
 README = pathlib.Path(__file__).resolve().parents[1] / "README.md"
 SHORT = {"duration_s": 5}
 
 
 def readme_example() -> str:
-    text = README.read_text()
-    marker = text.index("<!-- law-example:")
-    block = re.search(r"```python\n(.*?)```", text[marker:], re.S)
-    assert block, "the README's law example is missing"
-    return block.group(1)
+    return readme_block(README, "<!-- law-example:")
 
 
 def test_the_readme_example_runs_exactly_as_written(tmp_path, capsys):
-    (tmp_path / "scenes").symlink_to(ROOT / "scenes")
-    here = os.getcwd()
-    os.chdir(tmp_path)
-    try:
-        scope: dict = {}
-        exec(compile(readme_example(), "README.md", "exec"), scope)
-    finally:
-        os.chdir(here)
+    scope = run_as_written(readme_example(), "README.md", tmp_path)
     run = scope["run"]
     assert run.end == "completed"
     assert run.metrics["controller"] == "pd"

@@ -1,34 +1,20 @@
 """The Python quick starts of the repository's README and of crates/python/README.md run as
 written: ballplate.run, a law of one's own, BallPlate-v1 and its Rust-stepped vector env."""
 
-import os
-import re
-
 import numpy as np
 import pytest
 
 from ballplate.vector import BallPlateVectorEnv
-from conftest import ROOT
+from conftest import ROOT, readme_block, run_as_written
 
 
 def quickstart(readme):
-    text = readme.read_text()
-    marker = text.index("<!-- quickstart:")
-    block = re.search(r"```python\n(.*?)```", text[marker:], re.S)
-    assert block, f"{readme}: the quick start is missing"
-    return block.group(1)
+    return readme_block(readme, "<!-- quickstart:")
 
 
 @pytest.mark.parametrize("readme", [ROOT / "README.md", ROOT / "crates" / "python" / "README.md"])
 def test_the_quick_start_runs_as_written(readme, tmp_path):
-    (tmp_path / "scenes").symlink_to(ROOT / "scenes")
-    here = os.getcwd()
-    os.chdir(tmp_path)
-    try:
-        scope: dict = {}
-        exec(compile(quickstart(readme), str(readme), "exec"), scope)
-    finally:
-        os.chdir(here)
+    scope = run_as_written(quickstart(readme), str(readme), tmp_path)
     assert "BallPlate-v0" not in quickstart(readme)
     assert scope["mine"].metrics["controller"] == "pd" and scope["mine"].end == "completed"
     assert scope["env"].spec.id == "ballplate/BallPlate-v1"
