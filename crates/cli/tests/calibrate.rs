@@ -352,6 +352,26 @@ fn a_small_fit_writes_a_plant_file_the_other_commands_accept() {
     );
 }
 
+/// `ballplate calibrate CAL --at PLANT --out DIR/out --jobs 2 --json` at a viscous rolling of
+/// 0.2 (no search), which must succeed: its JSON and the output folder.
+fn assess_at_a_plant(d: &Path, cal: &str) -> (serde_json::Value, std::path::PathBuf) {
+    let plant = write(d, "plant.toml", "[plant.ball]\nviscous_rolling_s = 0.2\n");
+    let out_dir = d.join("out");
+    let o = ballplate(&[
+        "calibrate",
+        cal,
+        "--at",
+        &plant,
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--jobs",
+        "2",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    (serde_json::from_slice(&o.stdout).unwrap(), out_dir)
+}
+
 #[test]
 fn the_papers_claims_are_judged_only_with_all_nine_figures() {
     let d = scratch("one_figure");
@@ -364,19 +384,7 @@ fn the_papers_claims_are_judged_only_with_all_nine_figures() {
             paper.display()
         ),
     );
-    let plant = write(&d, "plant.toml", "[plant.ball]\nviscous_rolling_s = 0.2\n");
-    let out_dir = d.join("out");
-    let o = ballplate(&[
-        "calibrate",
-        &cal,
-        "--at",
-        &plant,
-        "--out",
-        out_dir.to_str().unwrap(),
-        "--json",
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let (report, out_dir) = assess_at_a_plant(&d, &cal);
     assert_eq!(report["paper_figures"], 1, "{report}");
     assert_eq!(report["claims"], serde_json::json!([]), "{report}");
     assert_eq!(report["ledger"], serde_json::json!([]), "{report}");
@@ -408,21 +416,7 @@ fn with_all_nine_figures_the_report_judges_the_papers_ledger() {
         ));
     }
     let cal = write(&d, "cal.toml", &format!("{FIT}\n{targets}"));
-    let plant = write(&d, "plant.toml", "[plant.ball]\nviscous_rolling_s = 0.2\n");
-    let out_dir = d.join("out");
-    let o = ballplate(&[
-        "calibrate",
-        &cal,
-        "--at",
-        &plant,
-        "--out",
-        out_dir.to_str().unwrap(),
-        "--jobs",
-        "2",
-        "--json",
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let (report, out_dir) = assess_at_a_plant(&d, &cal);
     assert_eq!(report["paper_figures"], 9, "{report}");
     let ledger = report["ledger"].as_array().unwrap();
     assert!(ledger.len() >= 18, "{} claims", ledger.len());

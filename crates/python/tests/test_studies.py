@@ -181,12 +181,20 @@ def test_calibrate_bad_file_is_value_error(tmp_path):
         ballplate.calibrate(bad, out=None)
 
 
+def larger_calibration(tmp_path, particles, iterations, duration_s):
+    """The small calibration with more candidates and generations, on a longer scene."""
+    path = tmp_path / f"cal_{particles}_{iterations}.toml"
+    scene = f"scene_{duration_s:g}s.toml"
+    path.write_text(CAL.read_text().replace('"steps_2s.toml"', f'"{scene}"')
+                    .replace("particles = 2", f"particles = {particles}")
+                    .replace("iterations = 1", f"iterations = {iterations}"))
+    (tmp_path / scene).write_text(
+        (DATA / "steps_2s.toml").read_text().replace("duration_s = 2.0", f"duration_s = {duration_s}"))
+    return path
+
+
 def test_ctrl_c_stops_a_calibration_and_writes_no_report(tmp_path):
-    long = tmp_path / "long.toml"
-    long.write_text(CAL.read_text().replace('"steps_2s.toml"', '"long_scene.toml"')
-                    .replace("particles = 2", "particles = 8").replace("iterations = 1", "iterations = 20"))
-    (tmp_path / "long_scene.toml").write_text(
-        (DATA / "steps_2s.toml").read_text().replace("duration_s = 2.0", "duration_s = 20.0"))
+    long = larger_calibration(tmp_path, 8, 20, 20.0)
     with interrupt_after(0.5), pytest.raises(KeyboardInterrupt):
         ballplate.calibrate(long, out=tmp_path / "o", jobs=1)
     # No report, only the journal a second call would go on from.
@@ -196,11 +204,7 @@ def test_ctrl_c_stops_a_calibration_and_writes_no_report(tmp_path):
 def test_a_stopped_calibration_goes_on_from_its_journal(tmp_path):
     # A fit of some seconds: stopped part way, the same call goes on to the report an
     # uninterrupted one writes, byte for byte; fresh=True starts over and gets it too.
-    medium = tmp_path / "medium.toml"
-    medium.write_text(CAL.read_text().replace('"steps_2s.toml"', '"medium_scene.toml"')
-                      .replace("particles = 2", "particles = 4").replace("iterations = 1", "iterations = 3"))
-    (tmp_path / "medium_scene.toml").write_text(
-        (DATA / "steps_2s.toml").read_text().replace("duration_s = 2.0", "duration_s = 6.0"))
+    medium = larger_calibration(tmp_path, 4, 3, 6.0)
     ballplate.calibrate(medium, out=tmp_path / "whole", jobs=1)
     with interrupt_after(0.4), pytest.raises(KeyboardInterrupt):
         ballplate.calibrate(medium, out=tmp_path / "o", jobs=1)
