@@ -276,6 +276,23 @@ enum PresetBackend {
     Pil(Box<PilLoop>),
 }
 
+const NONLINEAR_NOT_FLOWN: &str =
+    "controller.prediction = \"nonlinear\" is not flown in the PIL image: run it without --pil";
+const LAG_NOT_FLOWN: &str = "controller.lag_s is not flown in the PIL image: run it without --pil";
+
+/// Why `scene`'s controller cannot be flown in a PIL image, if it cannot: the lag-aware and
+/// the nonlinear MPC have tick counts on the M4 but no image. A bad combination of inputs, so
+/// the command line refuses it before QEMU starts.
+pub fn not_flown(scene: &Scene) -> Option<&'static str> {
+    if scene.controller.prediction.as_deref() == Some("nonlinear") {
+        Some(NONLINEAR_NOT_FLOWN)
+    } else if scene.controller.lag_s.is_some() {
+        Some(LAG_NOT_FLOWN)
+    } else {
+        None
+    }
+}
+
 impl PresetController {
     /// Designs the scene's controller and starts it on `backend`.
     pub fn start(scene: &Scene, backend: &Backend) -> Result<PresetController, String> {
@@ -319,9 +336,7 @@ impl PresetController {
                     config.settings(),
                     NonlinearMpc::new(law, config.model, config.kalman),
                 ))),
-                Backend::Pil { .. } => {
-                    return Err("controller.prediction = \"nonlinear\" is not flown in the PIL image: run it without --pil".into());
-                }
+                Backend::Pil { .. } => return Err(NONLINEAR_NOT_FLOWN.into()),
             };
             return Ok(PresetController {
                 backend,
@@ -345,12 +360,7 @@ impl PresetController {
                 (Backend::Pil { elf }, Some(g), _) => PresetBackend::Pil(Box::new(
                     PilLoop::start_with(&qp_elf(elf), &config, vec![('G', g.to_words().to_vec())])?,
                 )),
-                (Backend::Pil { .. }, None, Some(_)) => {
-                    return Err(
-                        "controller.lag_s is not flown in the PIL image: run it without --pil"
-                            .into(),
-                    );
-                }
+                (Backend::Pil { .. }, None, Some(_)) => return Err(LAG_NOT_FLOWN.into()),
                 (Backend::Pil { elf }, None, None) => {
                     PresetBackend::Pil(Box::new(PilLoop::start(elf, &config)?))
                 }
