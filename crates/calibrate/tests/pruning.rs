@@ -12,7 +12,10 @@ use ballplate_calibrate::{
 /// the objective varies manyfold (a slow ball does not settle in time, a wrong flag), so some
 /// candidates are decided before their last seed.
 fn calibration(optimiser: &str, seeds: usize) -> Calibration {
-    let dir = ballplate_lab::scratch::Scratch::new("ballplate-pruning");
+    // A folder of its own per call: the tests run at once in one process.
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let dir = ballplate_lab::scratch::Scratch::new(&format!("ballplate-pruning-{n}"));
     let scene = |preset: &str, x: f64| {
         format!(
             "duration_s = 2.5\nseed = 3\n[controller]\npreset = \"{preset}\"\n[setpoints]\n\
