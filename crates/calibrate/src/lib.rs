@@ -145,8 +145,16 @@ pub fn calibrate_until(
         let searched = problem.evaluations.load(Ordering::Relaxed);
         let pruned = problem.pruned.load(Ordering::Relaxed);
         let skipped_runs = problem.skipped_runs.load(Ordering::Relaxed);
-        let resumed = problem.resumed.load(Ordering::Relaxed);
-        let tick = ticker(planned, searched, resumed, best, progress, stop);
+        let after = Progress {
+            generation: 0,
+            evaluations: searched,
+            pruned,
+            skipped_runs,
+            planned,
+            resumed: problem.resumed.load(Ordering::Relaxed),
+            best,
+        };
+        let tick = ticker(after, progress, stop);
         let mut fit = assess_values(cal, values, Some(searched), seed, &tick, journal)?;
         fit.pruned = pruned;
         fit.skipped_runs = skipped_runs;
@@ -172,30 +180,23 @@ pub fn search(
     })
 }
 
-/// The assessment's [`Tick`]: counts each evaluation on the progress bar (after `done` of
-/// them), and refuses to start one once `stop` is raised.
+/// The assessment's [`Tick`]: counts each evaluation on the progress bar after where the
+/// search left it (`after`: its evaluations, decided ones and best; `generation` 0 in the
+/// profile), and refuses to start one once `stop` is raised.
 fn ticker<'a>(
-    planned: usize,
-    done: usize,
-    resumed: usize,
-    best: f64,
+    after: Progress,
     progress: &'a (dyn Fn(Progress) + Sync),
     stop: Option<&'a AtomicBool>,
 ) -> impl Fn() -> Result<(), String> + Sync + 'a {
-    let done = AtomicUsize::new(done);
+    let done = AtomicUsize::new(after.evaluations);
     move || {
         if stop.is_some_and(|s| s.load(Ordering::SeqCst)) {
             return Err(STOPPED.to_string());
         }
-        let evaluations = done.fetch_add(1, Ordering::Relaxed) + 1;
         progress(Progress {
             generation: 0,
-            evaluations,
-            pruned: 0,
-            skipped_runs: 0,
-            planned,
-            resumed,
-            best,
+            evaluations: done.fetch_add(1, Ordering::Relaxed) + 1,
+            ..after
         });
         Ok(())
     }
@@ -227,7 +228,16 @@ pub fn assess_until(
         ));
     }
     let pool = worker_pool(jobs)?;
-    let tick = ticker(assessment_evaluations(cal), 0, 0, f64::NAN, progress, stop);
+    let after = Progress {
+        generation: 0,
+        evaluations: 0,
+        pruned: 0,
+        skipped_runs: 0,
+        planned: assessment_evaluations(cal),
+        resumed: 0,
+        best: f64::NAN,
+    };
+    let tick = ticker(after, progress, stop);
     pool.install(|| assess_values(cal, values, None, 0, &tick, journal))
 }
 
