@@ -203,3 +203,19 @@ def test_an_ended_env_left_out_of_a_masked_reset_restarts_at_the_next_step():
     assert info["_seed"].tolist() == [False, True]
     assert info["_estimate"].tolist() == [True, False]
     assert rew[0] > 0.0
+
+
+def test_gymnasiums_own_sync_vector_env_batches_the_64_bit_seeds_of_unseeded_resets():
+    # An unseeded reset draws seeds over all 64 bits; Gymnasium batches a Python int into an
+    # int64 row, which overflows for half of them. The env gives them as uint64.
+    vec = gym.make_vec(ID, num_envs=3, vectorization_mode="sync", **KW)
+    seeds = []
+    for _ in range(4):
+        _, info = vec.reset()
+        assert info["seed"].dtype == np.uint64 and info["draw_seed"].dtype == np.uint64
+        seeds += list(zip(info["draw_seed"].tolist(), info["seed"].tolist()))
+    assert max(max(pair) for pair in seeds) >= 2**63, seeds  # 24 below 2**63: 1 in 16 million
+    single = gym.make(ID, **KW)
+    draw, seed = seeds[0]
+    _, info = single.reset(seed=draw)  # the draw seed reproduces the episode, as a single env
+    assert int(info["seed"]) == seed

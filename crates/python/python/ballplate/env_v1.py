@@ -109,7 +109,10 @@ class BallPlateEnvV1(gym.Env):
             raise ValueError(f"reset options: unknown {sorted(options)}; v1 takes none")
         draw = episode_seed(self.np_random, seed)
         obs, start = self._core.reset(draw)
-        start["draw_seed"] = draw
+        # Seeds span 64 bits: uint64, so that Gymnasium's vector envs batch them without
+        # overflow (the int64 row they would make of a Python int cannot hold half of them).
+        start["seed"] = np.uint64(start["seed"])
+        start["draw_seed"] = np.uint64(draw)
         self._episode += 1
         self._running = True
         return obs, start
