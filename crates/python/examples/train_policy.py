@@ -22,51 +22,23 @@ and ``OUT/curve.png`` when matplotlib is there.
 from __future__ import annotations
 
 import argparse
-import csv
-import json
 import os
 import time
 from pathlib import Path
 
 import numpy as np
 
-import ballplate
+from _training import RIG, RIG_NAME, SCENE, figure5_ise, rig_intervals, write_curve
 from ballplate.env_v1 import BallPlateEnvV1
-
-ROOT = Path(__file__).resolve().parents[3]
-SCENE = ROOT / "scenes/paper/fig05_mpc3.toml"
-RIG = ROOT / "scenes/calibrated/paper_rig.toml"
-REPORT = ROOT / "scenes/calibrated/paper_rig_report.json"
+from ballplate.policy import policy_json
 
 
-def rig_intervals() -> dict[str, tuple[float, float]]:
-    """The calibrated rig's 90 % intervals: the plants the training draws from."""
-    with open(REPORT) as f:
-        return {k: (float(lo), float(hi)) for k, (lo, hi) in json.load(f)["intervals"].items()}
-
-
-def policy_json(theta: list[np.ndarray], names: list[str], training: dict) -> str:
-    """A policy file: ``theta`` is [W] (linear) or [W1, b1, W2, b2] (tanh hidden layer)."""
+def layers(theta: list[np.ndarray]) -> list:
+    """``theta`` is [W] (linear) or [W1, b1, W2, b2] (a tanh hidden layer)."""
     if len(theta) == 1:
-        layers = [{"weights": theta[0].tolist(), "bias": [0.0, 0.0], "activation": "linear"}]
-    else:
-        w1, b1, w2, b2 = theta
-        layers = [
-            {"weights": w1.tolist(), "bias": b1.tolist(), "activation": "tanh"},
-            {"weights": w2.tolist(), "bias": b2.tolist(), "activation": "linear"},
-        ]
-    return json.dumps(
-        {"format": "ballplate-policy", "version": 1, "observation": names, "layers": layers,
-         "training": training},
-        indent=1,
-    )
-
-
-def figure5_ise(path: Path, seed: int = 0) -> tuple[float, bool]:
-    """Figure 5's scene on the calibrated rig, flown by the policy file: ISE x + y, completed."""
-    run = ballplate.run(SCENE, plant=RIG, seed=seed, set={"controller.policy": str(path)})
-    m = run.metrics
-    return float(m["ise"]["x"] + m["ise"]["y"]), m["end"] == "completed"
+        return [(theta[0], np.zeros(2), "linear")]
+    w1, b1, w2, b2 = theta
+    return [(w1, b1, "tanh"), (w2, b2, "linear")]
 
 
 def main() -> None:
@@ -99,15 +71,13 @@ def main() -> None:
                  np.zeros((2, h)), np.zeros(2)]
     settings = {k: v for k, v in vars(args).items() if k != "out"}
     settings["out"] = str(args.out)
-    training = {"method": "ars-v1t", "settings": settings,
-                "plant": "scenes/calibrated/paper_rig.toml + its 90 % intervals"}
+    training = {"method": "ars-v1t", "settings": settings, "plant": RIG_NAME}
     policy_path = args.out / "policy.json"
 
     def text(t):
-        return policy_json(t, names, training)
+        return policy_json(layers(t), training)
 
-    mpc3 = ballplate.run(SCENE, plant=RIG, seed=0).metrics["ise"]
-    mpc3_ise = float(mpc3["x"] + mpc3["y"])
+    mpc3_ise, _ = figure5_ise(None)
     start = time.monotonic()
     curve = []
     it = 0
@@ -142,35 +112,14 @@ def main() -> None:
     policy_path.write_text(text(theta))
     ise, done = figure5_ise(policy_path)
     curve.append((time.monotonic() - start, it, float("nan"), ise, done))
-    (args.out / "final.json").write_text(json.dumps(
-        {"iterations": it, "wall_time_s": training["wall_time_s"], "figure5_ise": ise,
-         "figure5_completed": done, "mpc3_figure5_ise": mpc3_ise}, indent=1))
     print(f"final: {it} iterations in {training['wall_time_s']} s, Figure 5 ISE {ise:.1f} "
           f"({'completed' if done else 'ball lost'}) -> {policy_path}")
-    with open(args.out / "curve.csv", "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(["wall_s", "iteration", "mean_return", "figure5_ise", "figure5_completed"])
-        w.writerows(curve)
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        return
-    c = np.array([row[:4] for row in curve], dtype=float)
-    fig, ax = plt.subplots(2, 1, sharex=True, figsize=(7, 5))
-    ax[0].plot(c[:, 0], c[:, 2], "o-")
-    ax[0].set_ylabel("mean training return")
-    ax[1].plot(c[:, 0], c[:, 3], "o-", label="policy")
-    ax[1].axhline(mpc3_ise, color="grey", ls="--", label="MPC3 (same scene, rig, seed)")
-    ax[1].set_yscale("log")
-    ax[1].set_ylabel("Figure 5 ISE x+y (cm²·sample)")
-    ax[1].set_xlabel("wall time (s)")
-    ax[1].legend()
-    fig.suptitle(f"ARS ({'linear' if args.hidden == 0 else f'{args.hidden} tanh units'}), seed {args.seed}")
-    fig.tight_layout()
-    fig.savefig(args.out / "curve.png", dpi=100)
+    write_curve(
+        args.out, ["wall_s", "iteration", "mean_return", "figure5_ise", "figure5_completed"], curve,
+        {"iterations": it, "wall_time_s": training["wall_time_s"], "figure5_ise": ise,
+         "figure5_completed": done, "mpc3_figure5_ise": mpc3_ise},
+        f"ARS ({'linear' if args.hidden == 0 else f'{args.hidden} tanh units'}), seed {args.seed}",
+        x=0, y=2, ise=3, mpc3_ise=mpc3_ise)
 
 
 if __name__ == "__main__":

@@ -11,6 +11,7 @@ mod args;
 mod law;
 mod lockstep;
 mod policy_env;
+mod policy_file;
 mod run;
 mod studies;
 mod table;
@@ -36,6 +37,8 @@ fn _ballplate(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<twin::Twin>()?;
     m.add_class::<twin::PresetController>()?;
     m.add_class::<twin::TickRecord>()?;
+    m.add_function(wrap_pyfunction!(policy_file::check_policy, m)?)?;
+    m.add_function(wrap_pyfunction!(policy_file::policy_limits, m)?)?;
     m.add_class::<policy_env::PolicyEnvCore>()?;
     m.add_class::<policy_env::PolicyVecCore>()?;
     Ok(())
