@@ -124,9 +124,6 @@ fn pil_equals_sil_for_a_policy_through_a_dead_axis_and_a_reset() {
     // 14 s, the policy file written for a tanh network.
     let dir = ballplate_tests::scratch("ballplate-policy-pil");
     let net = tanh_network();
-    let mut words = vec![0u32; ballplate_control::controllers::policy::POLICY_WORDS_MAX];
-    let n = net.to_words(&mut words).unwrap();
-    words.truncate(n);
     let faults = "[[faults]]\nkind = \"panel_dead_axis\"\nt_s = 8.0\nduration_s = 2.0\naxis = \"y\"\n\
                   [[faults]]\nkind = \"controller_reset\"\nt_s = 14.0\n";
     let text = std::fs::read_to_string(repo_path(SCENE)).unwrap();
@@ -143,16 +140,37 @@ fn pil_equals_sil_for_a_policy_through_a_dead_axis_and_a_reset() {
     .unwrap();
     let mut s = Scene::load(&path).unwrap();
     s.duration_s = 20.0;
-    let settings = plan(&s).unwrap().loop_config.settings();
-    let mut sil_loop = ControlLoop::with_law(settings, PolicyLaw::new(net));
-    let sil = ballplate_lab::drive(&mut Twin::new(&s, None).unwrap(), &mut sil_loop, None).unwrap();
-    let elf = std::env::var_os("BALLPLATE_PIL_POLICY_ELF").map_or_else(
+    let elf = assert_pil_equals_sil(&s, net);
+    // And `--pil` on the committed scene goes through the same image (the weights from the
+    // file, sent over the link): its first period answers.
+    let elf_dir = elf.with_file_name("pil");
+    let mut c = PresetController::start(&scene(&[]), &Backend::Pil { elf: &elf_dir }).unwrap();
+    let _ = ballplate_control::Controller::tick(&mut c, &[], [0.0; 2]);
+    assert!(ballplate_control::Controller::failure(&c).is_none());
+}
+
+/// The policy elf's path (`BALLPLATE_PIL_POLICY_ELF` or the firmware's release build).
+fn policy_elf() -> std::path::PathBuf {
+    std::env::var_os("BALLPLATE_PIL_POLICY_ELF").map_or_else(
         || repo_path("firmware/target/thumbv7em-none-eabihf/release/pil_policy"),
         std::path::PathBuf::from,
-    );
-    let config = plan(&s).unwrap().loop_config;
+    )
+}
+
+/// Flies `net` as the law of scene `s` on the host and in the `pil_policy` image, and asserts
+/// the two runs are the same bit for bit: compare values, commands, estimates, flags,
+/// metrics. Returns the image's path.
+fn assert_pil_equals_sil(s: &Scene, net: Mlp) -> std::path::PathBuf {
+    let mut words = vec![0u32; ballplate_control::controllers::policy::POLICY_WORDS_MAX];
+    let n = net.to_words(&mut words).unwrap();
+    words.truncate(n);
+    let settings = plan(s).unwrap().loop_config.settings();
+    let mut sil_loop = ControlLoop::with_law(settings, PolicyLaw::new(net));
+    let sil = ballplate_lab::drive(&mut Twin::new(s, None).unwrap(), &mut sil_loop, None).unwrap();
+    let elf = policy_elf();
+    let config = plan(s).unwrap().loop_config;
     let mut image = PilLoop::start_with(&elf, &config, vec![('G', words)]).unwrap();
-    let pil = ballplate_lab::drive(&mut Twin::new(&s, None).unwrap(), &mut image, None).unwrap();
+    let pil = ballplate_lab::drive(&mut Twin::new(s, None).unwrap(), &mut image, None).unwrap();
     assert_eq!(sil.end, End::Completed);
     assert_eq!((sil.end, sil.trace.len()), (pil.end, pil.trace.len()));
     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
@@ -164,10 +182,19 @@ fn pil_equals_sil_for_a_policy_through_a_dead_axis_and_a_reset() {
         assert_eq!(a.flags, b.flags, "t = {t}");
     }
     assert_eq!(sil.metrics, pil.metrics);
-    // And `--pil` on the committed scene goes through the same image (the weights from the
-    // file, sent over the link): its first period answers.
-    let elf_dir = elf.with_file_name("pil");
-    let mut c = PresetController::start(&scene(&[]), &Backend::Pil { elf: &elf_dir }).unwrap();
-    let _ = ballplate_control::Controller::tick(&mut c, &[], [0.0; 2]);
-    assert!(ballplate_control::Controller::failure(&c).is_none());
+    elf
+}
+
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware's pil_policy image; .ci/run runs it"]
+fn pil_equals_sil_for_the_stable_baselines3_policies() {
+    // Actors converted by ballplate.policy.from_sb3, each on its committed Figure 5 scene,
+    // whole: PPO's mean (a linear output layer) and SAC's squashed mean (a tanh output layer,
+    // which the ARS policies do not have).
+    for name in ["sb3_ppo16", "sb3_sac16"] {
+        let s = Scene::load(&repo_path(&format!("scenes/policies/fig05_{name}.toml"))).unwrap();
+        let file = repo_path(&format!("scenes/policies/{name}.json"));
+        assert_eq!(plan(&s).unwrap().controller_name, format!("policy_{name}"));
+        assert_pil_equals_sil(&s, *load_policy(&file).unwrap().net);
+    }
 }
