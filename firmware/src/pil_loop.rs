@@ -1,7 +1,8 @@
 //! The processor-in-the-loop image's message loop, written once for every law the images fly
 //! (`src/bin/pil.rs`: the paper's presets; `src/bin/pil_lqi.rs`: the LQI of `crates/lqi`;
-//! `src/bin/pil_qp.rs`: the constrained MPC; `src/bin/pil_policy.rs`: a learned policy), each
-//! image one line ([`pil_image!`]). The
+//! `src/bin/pil_qp.rs`: the constrained MPC; `src/bin/pil_lag.rs`: the lag-aware MPC;
+//! `src/bin/pil_nonlinear.rs`: the nonlinear MPC; `src/bin/pil_policy.rs`: a learned policy),
+//! each image one line ([`pil_image!`]). The
 //! loop around the law is the core's [`ControlLoop`], the very code the twin runs; what differs
 //! between images is only how a law is built from the link's messages ([`PilLaw`]).
 //!
@@ -27,7 +28,10 @@
 
 use crate::pil_link::{Console, hex_line};
 use crate::telemetry_link::Usart1Registers;
+use ballplate_control::config::ControllerGains;
 use ballplate_control::controllers::constrained_mpc::{ConstrainedMpc, MpcQpGains};
+use ballplate_control::controllers::lag_aware_mpc::{LagAwareMpc, LagAwareMpcGains};
+use ballplate_control::controllers::nonlinear_mpc::NonlinearMpc;
 use ballplate_control::controllers::open_loop::OpenLoop;
 use ballplate_control::controllers::policy::{Mlp, POLICY_WORDS_MAX, PolicyLaw};
 use ballplate_control::controllers::preset::PresetLaw;
@@ -108,43 +112,62 @@ fn set_preset(lp: &mut ControlLoop<PresetLaw>, config: &LoopConfig) {
     lp.reconfigure(config.settings(), |law| law.set_gains(&config.controller));
 }
 
-/// The LQI: its gains arrive as their f32 bits in `G`, so the image runs the very gains the
-/// host's SIL run runs.
-impl PilLaw for LqiLaw {
-    const BUILT_BY_CONFIG: bool = false;
+/// A law built by its own `G` message, its gains (or network) as their f32 bits, on the last
+/// configuration: so the image runs the very gains the host's SIL run runs.
+macro_rules! built_by_gains {
+    ($(#[$doc:meta])* $law:ty, $from_words:path, $new:path) => {
+        $(#[$doc])*
+        impl PilLaw for $law {
+            const BUILT_BY_CONFIG: bool = false;
 
-    fn from_message(command: u8, words: &[u32]) -> Option<Self> {
-        match command {
-            b'G' => LqiGains::from_words(words).map(LqiLaw::new),
-            _ => None,
+            fn from_message(command: u8, words: &[u32]) -> Option<Self> {
+                match command {
+                    b'G' => $from_words(words).map($new),
+                    _ => None,
+                }
+            }
         }
+    };
+}
+
+built_by_gains!(
+    /// The LQI of `crates/lqi` (`LqiGains::to_words`).
+    LqiLaw, LqiGains::from_words, LqiLaw::new
+);
+built_by_gains!(
+    /// The constrained MPC, a QP each period (`MpcQpGains::to_words`).
+    ConstrainedMpc, MpcQpGains::from_words, ConstrainedMpc::new
+);
+built_by_gains!(
+    /// The lag-aware MPC: its augmented models and gains (`LagAwareMpcGains::to_words`).
+    LagAwareMpc, LagAwareMpcGains::from_words, LagAwareMpc::new
+);
+built_by_gains!(
+    /// A learned policy: its network, as the host read it from the policy file (`Mlp::to_words`).
+    PolicyLaw, Mlp::from_words, PolicyLaw::new
+);
+
+/// The nonlinear MPC: the configuration carries all it needs (the preset's explicit MPC law,
+/// the design model and the Kalman gain), so `C` builds it as it builds a preset. A
+/// configuration of another controller leaves no law running (every tick answers `ERR`).
+impl PilLaw for NonlinearMpc {
+    const BUILT_BY_CONFIG: bool = true;
+
+    fn configure(config: &LoopConfig, control: &mut Option<ControlLoop<Self>>) {
+        start_nonlinear(config, control);
     }
 }
 
-/// The constrained MPC (a QP each period): its gains arrive as their f32 bits in `G`
-/// (`MpcQpGains::to_words`), so the image runs the very gains the host's SIL run runs.
-impl PilLaw for ConstrainedMpc {
-    const BUILT_BY_CONFIG: bool = false;
-
-    fn from_message(command: u8, words: &[u32]) -> Option<Self> {
-        match command {
-            b'G' => MpcQpGains::from_words(words).map(ConstrainedMpc::new),
-            _ => None,
-        }
-    }
-}
-
-/// A learned policy: its network arrives as its f32 bits in `G` (`Mlp::to_words`), so the
-/// image flies the very weights the host's SIL run reads from the policy file.
-impl PilLaw for PolicyLaw {
-    const BUILT_BY_CONFIG: bool = false;
-
-    fn from_message(command: u8, words: &[u32]) -> Option<Self> {
-        match command {
-            b'G' => Mlp::from_words(words).map(PolicyLaw::new),
-            _ => None,
-        }
-    }
+// Out of line, so that the law's 11 kB are on the stack only while it is built.
+#[inline(never)]
+fn start_nonlinear(config: &LoopConfig, control: &mut Option<ControlLoop<NonlinearMpc>>) {
+    *control = match &config.controller {
+        ControllerGains::Mpc(law) => Some(ControlLoop::with_law(
+            config.settings(),
+            NonlinearMpc::new(*law, config.model, config.kalman),
+        )),
+        _ => None,
+    };
 }
 
 /// A PIL image for the law `$law`: its statics (the message buffer, the configuration and the

@@ -26,9 +26,13 @@ fn scene(name: &str, duration_s: f64) -> Scene {
 }
 
 fn same_run(name: &str, duration_s: f64) {
-    let s = scene(name, duration_s);
-    let sil = run(&s, None).unwrap();
-    let pil = run_on(&s, None, Backend::Pil { elf: &elf() }).unwrap();
+    same_run_of(&scene(name, duration_s), name);
+}
+
+/// Asserts that scene `s` runs in its image as on the host, bit for bit.
+fn same_run_of(s: &Scene, name: &str) {
+    let sil = run(s, None).unwrap();
+    let pil = run_on(s, None, Backend::Pil { elf: &elf() }).unwrap();
     assert_eq!(sil.end, pil.end, "{name}");
     assert_eq!(sil.trace.len(), pil.trace.len(), "{name}");
     for (a, b) in sil.trace.iter().zip(&pil.trace) {
@@ -90,4 +94,34 @@ fn a_missing_image_is_a_clear_error() {
         e.contains("/nonexistent/pil") && e.contains("cargo build"),
         "{e}"
     );
+}
+
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware's pil_lag and pil_nonlinear images; .ci/run runs it"]
+fn pil_equals_sil_for_the_lag_aware_and_the_nonlinear_mpc() {
+    // Figure 5's first 20 s on the calibrated rig, a dead panel axis from 8 s to 10 s and a
+    // controller reset at 14 s: each law in its own image (`pil_lag`, its gains sent in `G`;
+    // `pil_nonlinear`, built by the configuration), beside the presets' image.
+    let faults = "[[faults]]\nkind = \"panel_dead_axis\"\nt_s = 8.0\nduration_s = 2.0\naxis = \"y\"\n\
+                  [[faults]]\nkind = \"controller_reset\"\nt_s = 14.0\n";
+    let text = std::fs::read_to_string(ballplate_tests::repo_path("scenes/paper/fig05_mpc3.toml"))
+        .unwrap();
+    let dir = ballplate_tests::scratch("ballplate-pil-mpc-variants");
+    let path = dir.join("fig05.toml");
+    std::fs::write(&path, text + faults).unwrap();
+    let mut preset = Scene::load(&path).unwrap();
+    preset.duration_s = 20.0;
+    let preset = run(&preset, None).unwrap();
+    for (set, name) in [
+        ("controller.lag_s=[0.036, 0.055]", "mpc3_lag"),
+        ("controller.prediction=\"nonlinear\"", "mpc3_nonlinear"),
+    ] {
+        let o = [ballplate_lab::overrides::parse(set).unwrap()];
+        let mut s = ballplate_lab::overrides::load_scene(&path, &o).unwrap();
+        s.duration_s = 20.0;
+        same_run_of(&s, name);
+        // Not the preset flown under another name: the law changes the run.
+        let law = run(&s, None).unwrap();
+        assert_ne!(law.metrics.ise, preset.metrics.ise, "{name}");
+    }
 }

@@ -55,13 +55,6 @@ pub fn run(
         physics_rate: outputs.physics_rate,
         stop: Some(&interrupt::STOP),
     };
-    // A law the firmware has no image for: a bad combination of inputs, refused before QEMU.
-    if let Some(why) = pil
-        .then(|| ballplate_lab::controller::not_flown(&scene))
-        .flatten()
-    {
-        return Err(Failure::input(format!("{} --pil: {why}", path.display())));
-    }
     let result = if pil {
         let elf = ballplate_lab::pil::default_elf();
         ballplate_lab::run_with(&scene, seed, Backend::Pil { elf: &elf }, options).map_err(|e| {

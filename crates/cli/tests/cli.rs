@@ -290,17 +290,6 @@ fn bad_arguments_exit_2_with_one_line() {
     );
     let help = ballplate(&["--help"]);
     assert!(help.status.success() && String::from_utf8_lossy(&help.stdout).contains("replay"));
-    // The lag-aware and the nonlinear MPC have no PIL image: refused before QEMU starts.
-    let fig05 = repo().join("scenes/paper/fig05_mpc3.toml");
-    for (set, key) in [
-        ("controller.lag_s=[0.04, 0.04]", "controller.lag_s"),
-        ("controller.prediction=nonlinear", "controller.prediction"),
-    ] {
-        assert_bad_input(
-            &ballplate(&["run", fig05.to_str().unwrap(), "--set", set, "--pil"]),
-            &[key, "--pil", "not flown"],
-        );
-    }
 }
 
 #[test]

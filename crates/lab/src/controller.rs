@@ -4,7 +4,7 @@
 //! the lab, gains designed once run on whatever rig is built (`crate::design_model`).
 
 use crate::backend::Backend;
-use crate::pil::{PilLoop, policy_elf, qp_elf};
+use crate::pil::{PilLoop, lag_elf, nonlinear_elf, policy_elf, qp_elf};
 use crate::policy_file::{PolicyFile, load_policy};
 use crate::scene::{OpenLoopStep, Scene};
 use ballplate_control::controllers::constrained_mpc::{ConstrainedMpc, MpcQpGains};
@@ -265,32 +265,15 @@ pub struct PresetController {
 
 enum PresetBackend {
     Sil(Box<ControlLoop>),
-    /// The constrained MPC (`controller.solver = "qp"`), on the host only.
+    /// The constrained MPC (`controller.solver = "qp"`), on the host.
     SilQp(Box<ControlLoop<ConstrainedMpc>>),
-    /// The lag-aware MPC (`controller.lag_s`), on the host only.
+    /// The lag-aware MPC (`controller.lag_s`), on the host.
     SilLag(Box<ControlLoop<LagAwareMpc>>),
-    /// The nonlinear MPC (`controller.prediction = "nonlinear"`), on the host only.
+    /// The nonlinear MPC (`controller.prediction = "nonlinear"`), on the host.
     SilNonlinear(Box<ControlLoop<NonlinearMpc>>),
-    /// A learned policy (`controller.policy`), on the host only.
+    /// A learned policy (`controller.policy`), on the host.
     SilPolicy(Box<ControlLoop<PolicyLaw>>),
     Pil(Box<PilLoop>),
-}
-
-const NONLINEAR_NOT_FLOWN: &str =
-    "controller.prediction = \"nonlinear\" is not flown in the PIL image: run it without --pil";
-const LAG_NOT_FLOWN: &str = "controller.lag_s is not flown in the PIL image: run it without --pil";
-
-/// Why `scene`'s controller cannot be flown in a PIL image, if it cannot: the lag-aware and
-/// the nonlinear MPC have tick counts on the M4 but no image. A bad combination of inputs, so
-/// the command line refuses it before QEMU starts.
-pub fn not_flown(scene: &Scene) -> Option<&'static str> {
-    if scene.controller.prediction.as_deref() == Some("nonlinear") {
-        Some(NONLINEAR_NOT_FLOWN)
-    } else if scene.controller.lag_s.is_some() {
-        Some(LAG_NOT_FLOWN)
-    } else {
-        None
-    }
 }
 
 impl PresetController {
@@ -336,7 +319,11 @@ impl PresetController {
                     config.settings(),
                     NonlinearMpc::new(law, config.model, config.kalman),
                 ))),
-                Backend::Pil { .. } => return Err(NONLINEAR_NOT_FLOWN.into()),
+                // The image builds it from the configuration: the preset's law, the design
+                // model and the Kalman gain, as here.
+                Backend::Pil { elf } => {
+                    PresetBackend::Pil(Box::new(PilLoop::start(&nonlinear_elf(elf), &config)?))
+                }
             };
             return Ok(PresetController {
                 backend,
@@ -360,7 +347,14 @@ impl PresetController {
                 (Backend::Pil { elf }, Some(g), _) => PresetBackend::Pil(Box::new(
                     PilLoop::start_with(&qp_elf(elf), &config, vec![('G', g.to_words().to_vec())])?,
                 )),
-                (Backend::Pil { .. }, None, Some(_)) => return Err(LAG_NOT_FLOWN.into()),
+                // So does the lag-aware MPC, its augmented models and gains sent as their bits.
+                (Backend::Pil { elf }, None, Some(g)) => {
+                    PresetBackend::Pil(Box::new(PilLoop::start_with(
+                        &lag_elf(elf),
+                        &config,
+                        vec![('G', g.to_words().to_vec())],
+                    )?))
+                }
                 (Backend::Pil { elf }, None, None) => {
                     PresetBackend::Pil(Box::new(PilLoop::start(elf, &config)?))
                 }

@@ -20,18 +20,30 @@ pub fn default_elf() -> PathBuf {
     )
 }
 
-/// Where the runner finds the learned policy's PIL image (`pil_policy`):
-/// `$BALLPLATE_PIL_POLICY_ELF`, else beside the presets' image `preset_elf`.
-pub fn policy_elf(preset_elf: &Path) -> PathBuf {
-    std::env::var_os("BALLPLATE_PIL_POLICY_ELF")
-        .map_or_else(|| preset_elf.with_file_name("pil_policy"), PathBuf::from)
+/// The PIL image `name` of a law with an image of its own: `$var`, else beside the presets'
+/// image `preset_elf`.
+fn image_beside(preset_elf: &Path, var: &str, name: &str) -> PathBuf {
+    std::env::var_os(var).map_or_else(|| preset_elf.with_file_name(name), PathBuf::from)
 }
 
-/// Where the runner finds the constrained MPC's PIL image (`pil_qp`): `$BALLPLATE_PIL_QP_ELF`,
-/// else beside the presets' image `preset_elf`.
+/// The learned policy's image: `$BALLPLATE_PIL_POLICY_ELF`, else `pil_policy` beside `pil`.
+pub fn policy_elf(preset_elf: &Path) -> PathBuf {
+    image_beside(preset_elf, "BALLPLATE_PIL_POLICY_ELF", "pil_policy")
+}
+
+/// The constrained MPC's image: `$BALLPLATE_PIL_QP_ELF`, else `pil_qp` beside `pil`.
 pub fn qp_elf(preset_elf: &Path) -> PathBuf {
-    std::env::var_os("BALLPLATE_PIL_QP_ELF")
-        .map_or_else(|| preset_elf.with_file_name("pil_qp"), PathBuf::from)
+    image_beside(preset_elf, "BALLPLATE_PIL_QP_ELF", "pil_qp")
+}
+
+/// The lag-aware MPC's image: `$BALLPLATE_PIL_LAG_ELF`, else `pil_lag` beside `pil`.
+pub fn lag_elf(preset_elf: &Path) -> PathBuf {
+    image_beside(preset_elf, "BALLPLATE_PIL_LAG_ELF", "pil_lag")
+}
+
+/// The nonlinear MPC's image: `$BALLPLATE_PIL_NONLINEAR_ELF`, else `pil_nonlinear` beside `pil`.
+pub fn nonlinear_elf(preset_elf: &Path) -> PathBuf {
+    image_beside(preset_elf, "BALLPLATE_PIL_NONLINEAR_ELF", "pil_nonlinear")
 }
 
 /// Where the PIL image's telemetry (USART1) goes: the file `$BALLPLATE_PIL_TELEMETRY`, or

@@ -41,6 +41,57 @@ pub struct LagAwareMpcGains {
     pub axes: [LagAxisGains; 2],
 }
 
+/// Words of [`LagAwareMpcGains::to_words`]: per axis A (9), B, L (3 each), K_sp, K_x, K_v.
+pub const LAG_GAIN_WORDS: usize = 2 * (9 + 3 + 3 + 1 + 3 + 3);
+
+impl LagAwareMpcGains {
+    /// The gains as the PIL link's `G` message carries them: per axis A row by row, B, L,
+    /// K_sp, K_x, K_v, floats as their bits, so the image runs the very gains the host does.
+    pub fn to_words(&self) -> [u32; LAG_GAIN_WORDS] {
+        let mut w = [0u32; LAG_GAIN_WORDS];
+        let floats = self.axes.iter().flat_map(|g| {
+            g.a.iter()
+                .flatten()
+                .chain(&g.b)
+                .chain(&g.l)
+                .chain(core::iter::once(&g.k_sp))
+                .chain(&g.k_x)
+                .chain(&g.k_v)
+        });
+        for (slot, v) in w.iter_mut().zip(floats) {
+            *slot = v.to_bits();
+        }
+        w
+    }
+
+    /// Reads [`LagAwareMpcGains::to_words`]; `None` unless exactly [`LAG_GAIN_WORDS`] words.
+    pub fn from_words(words: &[u32]) -> Option<LagAwareMpcGains> {
+        let w: &[u32; LAG_GAIN_WORDS] = words.try_into().ok()?;
+        let mut f = w.iter().map(|&b| f32::from_bits(b));
+        let mut next = || f.next().unwrap_or(0.0);
+        let mut axis = || {
+            let mut g = LagAxisGains {
+                a: [[0.0; 3]; 3],
+                b: [0.0; 3],
+                l: [0.0; 3],
+                k_sp: 0.0,
+                k_x: [0.0; 3],
+                k_v: [0.0; 3],
+            };
+            g.a.iter_mut().flatten().for_each(|v| *v = next());
+            g.b.iter_mut().for_each(|v| *v = next());
+            g.l.iter_mut().for_each(|v| *v = next());
+            g.k_sp = next();
+            g.k_x.iter_mut().for_each(|v| *v = next());
+            g.k_v.iter_mut().for_each(|v| *v = next());
+            g
+        };
+        let x = axis();
+        let y = axis();
+        Some(LagAwareMpcGains { axes: [x, y] })
+    }
+}
+
 /// One axis's filter state.
 #[derive(Clone, Copy, Debug, Default)]
 struct AxisState {
@@ -137,5 +188,37 @@ impl ControlLaw for LagAwareMpc {
 
     fn is_decoupled(&self) -> bool {
         true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_gains_cross_the_link_as_their_bits() {
+        let mut k = 0.0f32;
+        let mut next = || {
+            k += 1.25;
+            k
+        };
+        let mut axis = || LagAxisGains {
+            a: [
+                [next(), next(), next()],
+                [next(), next(), next()],
+                [next(), next(), next()],
+            ],
+            b: [next(), next(), next()],
+            l: [next(), next(), next()],
+            k_sp: next(),
+            k_x: [next(), next(), next()],
+            k_v: [next(), -next(), f32::MIN_POSITIVE],
+        };
+        let g = LagAwareMpcGains {
+            axes: [axis(), axis()],
+        };
+        let words = g.to_words();
+        assert_eq!(LagAwareMpcGains::from_words(&words), Some(g));
+        assert_eq!(LagAwareMpcGains::from_words(&words[1..]), None);
     }
 }
