@@ -214,6 +214,12 @@ fn loads(kind: FileKind, path: &Path) -> Result<(), String> {
         FileKind::Sweep => ballplate_lab::sweep::load(path, (0, 1), &[]).map(|_| ()),
         FileKind::Calibration => ballplate_calibrate::Calibration::load(path, &[]).map(|_| ()),
         FileKind::Plant => load_plant_file(path).map(|_| ()),
+        FileKind::Rigs => {
+            return ballplate_lab::compare::RigSet::load(path)
+                .and_then(|s| s.rigs(path))
+                .map(|_| ())
+                .map_err(|e| e.message);
+        }
     }
     .map_err(|e| e.0)
 }

@@ -5,6 +5,7 @@
 //! with 130 or 143 after keeping what finished (`interrupt.rs`).
 
 mod calibrate_cmd;
+mod compare_cmd;
 mod design_cmd;
 mod faults_cmd;
 mod interrupt;
@@ -137,7 +138,7 @@ enum Command {
         /// Print the reference page of every file key (scenes/README.md).
         #[arg(long, conflicts_with_all = ["scene", "schema"])]
         reference: bool,
-        /// Print the JSON Schema of one kind of file: scene, sweep, calibration or plant.
+        /// Print the JSON Schema of one kind of file: scene, sweep, calibration, plant or rigs.
         #[arg(long, value_name = "KIND", conflicts_with = "scene")]
         schema: Option<String>,
         #[command(flatten)]
@@ -171,6 +172,56 @@ enum Command {
         json: bool,
         #[command(flatten)]
         lab: LabArgs,
+    },
+    /// Compare two or more laws on one scene over a plausible-rig set: each law's numbers,
+    /// and for each pair the weighted share of rigs the one beats the other on (lower ISE),
+    /// the margin's spread, the worst rig as a plant file and the keys that predict the margin.
+    Compare {
+        scene: PathBuf,
+        /// A law: a preset with `controller.*` options (`mpc3`, `mpc3:solver=qp`,
+        /// `mpc3:lag_s=[0.05,0.05],n=30`) or a policy file (`x.json`, `mpc3:policy=x.json`);
+        /// at least two.
+        #[arg(long = "law", value_name = "LAW", required = true)]
+        laws: Vec<String>,
+        /// The plausible-rig set (`ballplate rigs` writes one).
+        #[arg(
+            long,
+            value_name = "FILE",
+            default_value = "scenes/rigs/plausible.toml"
+        )]
+        rigs: PathBuf,
+        /// Journal, compare.json, runs.csv, the worst rigs' plant files and the plots.
+        #[arg(long, value_name = "DIR", default_value = "out/compare")]
+        out: PathBuf,
+        /// Parallel runs (default: the number of cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Replace one scene key of every run (after the rig's plant, before the law's keys).
+        #[arg(long = "set", value_name = "KEY=VALUE", value_parser = ballplate_lab::overrides::parse)]
+        overrides: Vec<Override>,
+        /// Print compare.json instead of the table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Write the plausible-rig set a model selection implies, from its calibration reports
+    /// (weights from the held-out Brier score, none for a model breaking a claim another
+    /// holds, Latin-hypercube draws in the 90 % intervals).
+    Rigs {
+        /// Calibration reports (`*_report.json`) fitted with Table 4 held out.
+        #[arg(required = true, value_name = "REPORT")]
+        reports: Vec<PathBuf>,
+        /// The set file to write.
+        #[arg(long, value_name = "FILE")]
+        out: PathBuf,
+        /// Draws per plausible model.
+        #[arg(long, default_value_t = 50)]
+        draws: usize,
+        /// Panel-noise seeds every rig runs with, comma-separated.
+        #[arg(long, value_delimiter = ',', default_value = "0,1")]
+        seeds: Vec<u64>,
+        /// Seed of the Latin hypercube.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
     },
     /// Decode the rig's telemetry (a captured byte file or a serial device such as
     /// /dev/ttyUSB0) into a run CSV.
@@ -354,6 +405,7 @@ fn main() -> ExitCode {
             | Command::Replay { .. }
             | Command::Sweep { .. }
             | Command::Calibrate { .. }
+            | Command::Compare { .. }
     ) {
         // Still one thread: the handlers are in place before any worker starts.
         interrupt::install();
@@ -407,6 +459,40 @@ fn main() -> ExitCode {
         } => lab
             .overrides()
             .and_then(|o| replay_cmd::run(&out, json, scenes.as_deref(), jobs, plots, &o)),
+        Command::Compare {
+            scene,
+            laws,
+            rigs,
+            out,
+            jobs,
+            overrides,
+            json,
+        } => compare_cmd::run(
+            ballplate_lab::compare::CompareInput {
+                scene: &scene,
+                laws: &laws,
+                rigs: &rigs,
+                sets: &overrides,
+                out: &out,
+                jobs,
+            },
+            json,
+        ),
+        Command::Rigs {
+            reports,
+            out,
+            draws,
+            seeds,
+            seed,
+        } => compare_cmd::rigs(
+            &ballplate_lab::compare::MakeRigs {
+                reports,
+                draws,
+                seeds,
+                seed,
+            },
+            &out,
+        ),
         Command::RigLog {
             source,
             csv,

@@ -48,7 +48,7 @@ pub fn run(show: Show, overrides: &[Override]) -> Result<(), Failure> {
         Show::Schema(kind) => {
             let kind = FileKind::from_name(kind).ok_or_else(|| {
                 Failure::input(format!(
-                    "--schema must be one of scene, sweep, calibration, plant, got `{kind}`"
+                    "--schema must be one of scene, sweep, calibration, plant, rigs, got `{kind}`"
                 ))
             })?;
             schema_text(kind)

@@ -8,6 +8,7 @@
 #![allow(clippy::needless_range_loop)]
 pub mod backend;
 pub mod check;
+pub mod compare;
 pub mod controller;
 pub mod design_model;
 pub mod error;

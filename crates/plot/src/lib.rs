@@ -8,6 +8,8 @@
 //!   grid key (mean ± spread over seeds, or one line per seed) or against two (a heat map).
 //! - [`plot_series`]: scalar series against time, one panel each (the high-rate series of a
 //!   recording, read by the caller).
+//! - [`plot_pair`]: two laws over a rig set (`ballplate compare`), one law's ISE against the
+//!   other's per rig, the diagonal drawn.
 //!
 //! Text is drawn with the DejaVu Sans font compiled into this crate (`fonts/`, Bitstream Vera
 //! licence), so plots come out the same on a machine without system fonts. No other crate of
@@ -15,11 +17,13 @@
 
 mod font;
 mod output;
+mod pair_plot;
 mod run_plot;
 mod series_plot;
 mod sweep_plot;
 mod table;
 
+pub use pair_plot::{PairPlot, plot_pair};
 pub use run_plot::plot_runs;
 pub use series_plot::{Series, plot_series};
 pub use sweep_plot::{SweepPlot, plot_sweep};

@@ -1,6 +1,6 @@
 //! Every kind of file ballplate reads, and its JSON Schema: the scene, sweep and plant-fragment
 //! schemas of `ballplate_lab::schema` and the calibration's own, from the type that reads it.
-//! The catalogue lives in this crate because it is the one library that reads all four; the
+//! The catalogue lives in this crate because it is the one library that reads them all; the
 //! reference page (`scenes/README.md`, [`reference_page`]) and `ballplate scene --schema` are
 //! written from it.
 
@@ -9,7 +9,9 @@ mod reference_page;
 pub use reference_page::reference_page;
 
 use crate::file::RawFile as CalibrationFile;
-use ballplate_lab::schema::{committed_text, plant_schema, scene_schema, schema_for, sweep_schema};
+use ballplate_lab::schema::{
+    committed_text, plant_schema, rigs_schema, scene_schema, schema_for, sweep_schema,
+};
 use serde_json::Value;
 
 /// The kinds of TOML file ballplate reads.
@@ -23,15 +25,18 @@ pub enum FileKind {
     Calibration,
     /// Plant keys only (`--plant`, what `calibrate` writes).
     Plant,
+    /// The plausible rigs a comparison runs over (`ballplate compare --rigs`).
+    Rigs,
 }
 
 impl FileKind {
     /// Every kind, in the reference page's order.
-    pub const ALL: [FileKind; 4] = [
+    pub const ALL: [FileKind; 5] = [
         FileKind::Scene,
         FileKind::Sweep,
         FileKind::Calibration,
         FileKind::Plant,
+        FileKind::Rigs,
     ];
 
     /// The kind's short name, as in its schema's file name.
@@ -41,6 +46,7 @@ impl FileKind {
             FileKind::Sweep => "sweep",
             FileKind::Calibration => "calibration",
             FileKind::Plant => "plant",
+            FileKind::Rigs => "rigs",
         }
     }
 
@@ -62,6 +68,7 @@ pub fn schema(kind: FileKind) -> Value {
         FileKind::Sweep => sweep_schema(),
         FileKind::Calibration => schema_for::<CalibrationFile>("ballplate calibration"),
         FileKind::Plant => plant_schema(),
+        FileKind::Rigs => rigs_schema(),
     }
 }
 

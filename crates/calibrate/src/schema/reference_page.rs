@@ -30,7 +30,8 @@ preset = "mpc3"
 - The first line `#:schema PATH` names the file's schema (relative to the file) for editors
   that read JSON Schema for TOML (taplo, Even Better TOML): they then complete and check keys
   as you type. Sweeps use `sweep.schema.json`, calibrations `calibration.schema.json`, plant
-  fragments (`--plant`, what `calibrate` writes) `plant.schema.json`.
+  fragments (`--plant`, what `calibrate` writes) `plant.schema.json`, plausible-rig sets
+  (`compare --rigs`, what `ballplate rigs` writes) `rigs.schema.json`.
 
 Units: the key's name says the unit (`_mm`, `_deg`, `_us`, `_s`); the unit column says it
 always. `1` means dimensionless. Ranges: `[a, b]` includes its ends, `(a, b)` excludes them,

@@ -1,4 +1,4 @@
-//! JSON Schemas of ballplate's files (scenes, sweeps, plant fragments here; calibrations in
+//! JSON Schemas of ballplate's files (scenes, sweeps, plant fragments, rig sets here; calibrations in
 //! `ballplate_calibrate::schema`, which also lists every kind), generated from the very types
 //! that read them: each key's description is its doc comment, its unit an
 //! `x-unit` keyword beside it, its range the schema's `minimum`/`maximum` keywords, which a test
@@ -61,6 +61,12 @@ pub fn sweep_schema() -> Value {
 /// The schema of a plant fragment (`--plant`, what `calibrate` writes).
 pub fn plant_schema() -> Value {
     schema_for::<PlantFile>("ballplate plant fragment")
+}
+
+/// The schema of a plausible-rig set (`ballplate compare --rigs`, what `ballplate rigs`
+/// writes).
+pub fn rigs_schema() -> Value {
+    schema_for::<crate::compare::RigSet>("ballplate plausible-rig set")
 }
 
 /// A schema as committed: pretty JSON with a final newline.

@@ -153,6 +153,32 @@ impl Journal {
         Ok((journal, done, dropped))
     }
 
+    /// [`Journal::open`], telling `notice` of dropped lines and of a resume (`runs` in all):
+    /// what a verb that resumes says before it runs the rest.
+    pub fn resume(
+        path: &Path,
+        sweep: &str,
+        build: &str,
+        wanted: &BTreeSet<usize>,
+        notice: &(dyn Fn(&str) + Sync),
+    ) -> Result<(Journal, BTreeMap<usize, Entry>), LabError> {
+        let (journal, done, dropped) = Self::open(path, sweep, build, wanted)?;
+        if dropped > 0 {
+            notice(&format!(
+                "{}: {dropped} incomplete line(s) dropped; those runs are done again",
+                path.display()
+            ));
+        }
+        if !done.is_empty() {
+            notice(&format!(
+                "resuming: {} of {} runs already done",
+                done.len(),
+                wanted.len()
+            ));
+        }
+        Ok((journal, done))
+    }
+
     fn line(&self, entry: Entry) -> Result<String, LabError> {
         let line = Line::new(&self.sweep, &self.build, entry);
         let mut text = serde_json::to_string(&line).map_err(|e| LabError::other(e.to_string()))?;

@@ -79,20 +79,7 @@ pub fn run_sweep(path: &Path, out: &Path, o: &SweepOptions<'_>) -> Result<SweepO
     let stem = manifest::stem(o.shard);
     let wanted: BTreeSet<usize> = points.iter().map(|p| p.index).collect();
     let journal_path = out.join(format!("{stem}.journal.jsonl"));
-    let (journal, mut done, dropped) = Journal::open(&journal_path, &hash, &o.build, &wanted)?;
-    if dropped > 0 {
-        (o.notice)(&format!(
-            "{}: {dropped} incomplete line(s) dropped; those runs are done again",
-            journal_path.display()
-        ));
-    }
-    if !done.is_empty() {
-        (o.notice)(&format!(
-            "resuming: {} of {} runs already done",
-            done.len(),
-            points.len()
-        ));
-    }
+    let (journal, mut done) = Journal::resume(&journal_path, &hash, &o.build, &wanted, o.notice)?;
     let pending: Vec<&SweepPoint> = points
         .iter()
         .copied()

@@ -1,0 +1,253 @@
+//! Running a comparison: every run on a pool, each finished one appended to the sweep's
+//! journal (`crate::sweep::journal`), so a comparison stopped by Ctrl-C, a kill or a time limit
+//! runs only what is left when run again into the same folder; once every run is there the
+//! verdicts are computed and the outputs written, each atomically, and the journal removed.
+
+use super::case::{Place, cases, index};
+use super::law::{Law, parse_law};
+use super::rig_set::{Rig, RigSet};
+use super::row::{HEADER, Row};
+use super::summary::{LawSummary, summary};
+use super::verdict::{PairVerdict, verdict};
+use super::write;
+use crate::error::LabError;
+use crate::overrides::{self, Override};
+use crate::run_result::End;
+use crate::sweep::journal::{Entry, Journal};
+use crate::sweep::manifest::sweep_hash;
+use crate::sweep::{SweepPoint, run_preset};
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+
+/// What to compare.
+#[derive(Clone, Copy)]
+pub struct CompareInput<'a> {
+    /// The scene every law runs.
+    pub scene: &'a Path,
+    /// The laws, as written (at least two).
+    pub laws: &'a [String],
+    /// The plausible-rig set file.
+    pub rigs: &'a Path,
+    /// `--set` keys applied to every run, after the rig's plant and before the law's keys.
+    pub sets: &'a [Override],
+    /// The output folder (journal, `compare.json`, `runs.csv`, the worst rigs' plant files).
+    pub out: &'a Path,
+    /// Parallel runs (default: one per core).
+    pub jobs: Option<usize>,
+}
+
+/// What to compare and how.
+pub struct CompareOptions<'a> {
+    /// What to compare.
+    pub input: CompareInput<'a>,
+    /// Raised from outside to stop (Ctrl-C); read by every run once a period.
+    pub stop: Option<&'static AtomicBool>,
+    /// The build writing the journal (`crate::sweep::journal::build_id`).
+    pub build: String,
+    /// Called after each finished run with (done, total).
+    pub progress: &'a (dyn Fn(usize, usize) + Sync),
+    /// Called with a line worth telling the user (a resume, a run that failed).
+    pub notice: &'a (dyn Fn(&str) + Sync),
+}
+
+/// A finished comparison.
+#[derive(Clone, Debug)]
+pub struct Comparison {
+    /// The scene file.
+    pub scene: PathBuf,
+    /// The rig set file.
+    pub rig_set: PathBuf,
+    /// The laws.
+    pub laws: Vec<Law>,
+    /// The rigs that weigh.
+    pub rigs: Vec<Rig>,
+    /// The panel-noise seeds.
+    pub seeds: Vec<u64>,
+    /// The `--set` keys of every run.
+    pub sets: Vec<Override>,
+    /// Every run, in index order.
+    pub rows: Vec<Row>,
+    /// Each law over the set.
+    pub summaries: Vec<LawSummary>,
+    /// Every ordered pair of laws (A, B), A ≠ B.
+    pub verdicts: Vec<PairVerdict>,
+    /// Files written: `compare.json`, `runs.csv`, then the worst rigs', in verdict order.
+    pub files: Vec<PathBuf>,
+}
+
+impl Comparison {
+    /// The row of law `law` on rig `rig` with the seed at position `seed`.
+    pub fn row(&self, law: usize, rig: usize, seed: usize) -> &Row {
+        &self.rows[index(Place { law, rig, seed }, self.seeds.len(), self.laws.len())]
+    }
+}
+
+/// What a comparison runs: its laws, set, rigs and every run's point.
+struct Prepared {
+    laws: Vec<Law>,
+    set: RigSet,
+    rigs: Vec<Rig>,
+    points: Vec<SweepPoint>,
+}
+
+/// Loads everything and builds every run's scene; all bad input fails here, before any run.
+fn prepare(o: &CompareInput<'_>) -> Result<Prepared, LabError> {
+    if o.laws.len() < 2 {
+        return Err(LabError::input(format!(
+            "compare needs two laws or more (--law L --law L2), got {}",
+            o.laws.len()
+        )));
+    }
+    let laws = o
+        .laws
+        .iter()
+        .map(|l| parse_law(l))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(LabError::input)?;
+    let text = std::fs::read_to_string(o.scene).map_err(|e| {
+        LabError::input(format!(
+            "{}: cannot read the scene file: {e}",
+            o.scene.display()
+        ))
+    })?;
+    // Each law on the scene alone first, so a bad option is named in a short line.
+    for law in &laws {
+        let keys: Vec<Override> = o.sets.iter().chain(&law.overrides).cloned().collect();
+        overrides::parse_scene(&text, o.scene, &keys)
+            .map_err(|e| LabError::input(format!("law `{}`: {}", law.spec, e.0)))?;
+    }
+    let set = RigSet::load(o.rigs)?;
+    let rigs = set.rigs(o.rigs)?;
+    let points = cases(&text, o.scene, &rigs, &set.seeds, &laws, o.sets)?;
+    Ok(Prepared {
+        laws,
+        set,
+        rigs,
+        points,
+    })
+}
+
+/// Compares the laws on the scene over the rig set into `o.out`. Errors: bad input (scene,
+/// laws, rig set, output folder, another comparison's journal), or
+/// [`LabError::interrupted`] when a stop cut it short (the journal keeps what finished).
+pub fn compare(o: &CompareOptions<'_>) -> Result<Comparison, LabError> {
+    let Prepared {
+        laws,
+        set,
+        rigs,
+        points,
+    } = prepare(&o.input)?;
+    let input = &o.input;
+    crate::files::ready_dir(input.out)?;
+    let hash = sweep_hash(&points, &format!("ballplate compare 1\n{HEADER}"))?;
+    let journal_path = input.out.join("compare.journal.jsonl");
+    let wanted: BTreeSet<usize> = points.iter().map(|p| p.index).collect();
+    let (journal, done) = Journal::resume(&journal_path, &hash, &o.build, &wanted, o.notice)?;
+    let mut rows: Vec<Option<Row>> = vec![None; points.len()];
+    for (i, e) in &done {
+        rows[*i] = Some(serde_json::from_str(&e.json).map_err(|err| {
+            LabError::input(format!(
+                "{}: run {i}: not a comparison's run ({err}): remove the journal",
+                journal_path.display()
+            ))
+        })?);
+    }
+    let pending: Vec<&SweepPoint> = points.iter().filter(|p| rows[p.index].is_none()).collect();
+    let seeds = set.seeds.len();
+    let place = |i: usize| {
+        let law = i % laws.len();
+        let rig = i / laws.len() / seeds;
+        (
+            law,
+            rig,
+            rigs[rig].model_name.as_str(),
+            rigs[rig].draw,
+            points[i].seed,
+        )
+    };
+    let finished =
+        crate::parallel::map_until_stop(&pending, input.jobs, o.stop, o.progress, |p| {
+            let r = run_preset(p, o.stop);
+            // A run cut short by a stop is no result: not journaled, run again on resume.
+            if matches!(&r, Ok(r) if r.end == End::Interrupted) {
+                return Ok(None);
+            }
+            if let Err(e) = &r {
+                (o.notice)(&format!(
+                    "run {} ({}): {e}",
+                    p.index,
+                    laws[p.index % laws.len()].spec
+                ));
+            }
+            let row = Row::new(p.index, place(p.index), &r);
+            let entry = Entry {
+                index: p.index,
+                end: row.end.clone(),
+                csv: row.csv(&laws[row.law].spec),
+                json: serde_json::to_string(&row).map_err(|e| LabError::other(e.to_string()))?,
+            };
+            journal.append(&entry).map(|()| Some(row))
+        })?;
+    let (mut cut, mut not_started) = (0, 0);
+    for r in finished {
+        match r {
+            None => not_started += 1,
+            Some(r) => match r? {
+                Some(row) => {
+                    let i = row.index;
+                    rows[i] = Some(row);
+                }
+                None => cut += 1,
+            },
+        }
+    }
+    if cut + not_started > 0 {
+        let kept = rows.iter().filter(|r| r.is_some()).count();
+        return Err(LabError::interrupted(format!(
+            "kept {kept} of {} runs in {} ({cut} cut short, {not_started} not started); rerun the same command to finish",
+            points.len(),
+            journal_path.display()
+        )));
+    }
+    let rows: Vec<Row> = rows.into_iter().flatten().collect();
+    let mut c = Comparison {
+        scene: input.scene.to_path_buf(),
+        rig_set: input.rigs.to_path_buf(),
+        laws,
+        rigs,
+        seeds: set.seeds,
+        sets: input.sets.to_vec(),
+        rows,
+        summaries: Vec::new(),
+        verdicts: Vec::new(),
+        files: Vec::new(),
+    };
+    judge(&mut c);
+    c.files = write::outputs(&c, input.out)?;
+    journal.remove()?;
+    Ok(c)
+}
+
+/// Fills in the summaries and the verdicts of every ordered pair.
+fn judge(c: &mut Comparison) {
+    let n = c.laws.len();
+    c.summaries = (0..n)
+        .map(|l| {
+            let runs: Vec<(&Row, &Rig)> = c
+                .rows
+                .iter()
+                .filter(|r| r.law == l)
+                .map(|r| (r, &c.rigs[r.rig]))
+                .collect();
+            summary(l, &c.laws[l].spec, &runs, c.seeds.len())
+        })
+        .collect();
+    let mut verdicts = Vec::new();
+    for a in 0..n {
+        for b in (0..n).filter(|&b| b != a) {
+            verdicts.push(verdict(a, b, &c.rigs, &c.seeds, |l, r, s| c.row(l, r, s)));
+        }
+    }
+    c.verdicts = verdicts;
+}
