@@ -2,17 +2,7 @@
 //! reference page and the schemas; bad input as `check` refuses it.
 
 mod common;
-use common::{assert_bad_input, ballplate, repo, scratch};
-
-fn stdout(args: &[&str]) -> String {
-    let out = ballplate(args);
-    assert!(
-        out.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
-}
+use common::{assert_bad_input, ballplate, repo, scratch, stdout};
 
 #[test]
 fn defaults_are_a_scene_that_runs_as_the_minimal_one() {

@@ -21,6 +21,17 @@ pub fn repo() -> PathBuf {
         .join("../..")
 }
 
+/// The stdout of a `ballplate` command that must succeed (its stderr in the failure).
+pub fn stdout(args: &[&str]) -> String {
+    let out = ballplate(args);
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap()
+}
+
 pub use ballplate_lab::scratch::Scratch;
 
 /// [`Scratch`] named `name`, made unique to this process (and apart from the other suites').

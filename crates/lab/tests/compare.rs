@@ -1,0 +1,226 @@
+//! Comparisons with known answers, on a short Figure 5 scene over a small set drawn from the
+//! committed reports: a law against itself has no winner (every margin 0), a law against a
+//! copy with its gains halved wins exactly where its own runs, made again one by one, have the
+//! lower ISE, and the worst rig's plant file reruns its row bit for bit.
+
+use ballplate_lab::compare::{
+    CompareInput, CompareOptions, Comparison, MakeRigs, compare, make_rigs,
+};
+use ballplate_lab::overrides::{self, Override, load_plant_file};
+use ballplate_lab::scratch::Scratch;
+use ballplate_lab::{ErrorKind, LabError, run};
+use std::path::{Path, PathBuf};
+
+fn repo(path: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(path)
+}
+
+const SCENE: &str = "scenes/paper/fig05_mpc3.toml";
+
+/// Two draws of each plausible model, two seeds: 4 rigs, 8 cases.
+fn small_set(dir: &Path) -> PathBuf {
+    let reports = ["slow_noise", "combined"]
+        .map(|m| repo(&format!("scenes/calibrated/paper_table3_{m}_report.json")));
+    let selection = make_rigs(
+        &MakeRigs {
+            reports: reports.to_vec(),
+            draws: 2,
+            seeds: vec![0, 1],
+            seed: 3,
+        },
+        dir,
+    )
+    .unwrap();
+    let path = dir.join("rigs.toml");
+    std::fs::write(&path, selection.to_file("test").unwrap()).unwrap();
+    path
+}
+
+fn short() -> Vec<Override> {
+    vec![overrides::parse("duration_s=6").unwrap()]
+}
+
+/// `laws` compared on the short scene over `rigs` into `dir/out`.
+fn compare_over(dir: &Path, laws: &[&str], rigs: &Path) -> Result<Comparison, LabError> {
+    let laws: Vec<String> = laws.iter().map(ToString::to_string).collect();
+    let sets = short();
+    let out = dir.join("out");
+    compare(&CompareOptions {
+        input: CompareInput {
+            scene: &repo(SCENE),
+            laws: &laws,
+            rigs,
+            sets: &sets,
+            out: &out,
+            jobs: Some(2),
+        },
+        stop: None,
+        build: "test".into(),
+        progress: &|_, _| {},
+        notice: &|_| {},
+    })
+}
+
+fn compare_laws(dir: &Path, laws: &[&str]) -> Comparison {
+    compare_over(dir, laws, &small_set(dir)).unwrap()
+}
+
+/// The ISE (x + y) of one run made on its own: the scene, the rig's plant, the `--set` keys,
+/// the law's keys, the seed.
+fn ise_alone(c: &Comparison, plant: &[Override], law: usize, seed: u64) -> f64 {
+    let mut keys = plant.to_vec();
+    keys.extend(c.sets.iter().cloned());
+    keys.extend(c.laws[law].overrides.iter().cloned());
+    let scene = overrides::load_scene(&c.scene, &keys).unwrap();
+    let r = run(&scene, Some(seed)).unwrap();
+    r.metrics.ise.x + r.metrics.ise.y
+}
+
+#[test]
+fn a_law_against_itself_has_no_winner() {
+    let dir = Scratch::new("ballplate-compare-itself");
+    let c = compare_laws(&dir, &["mpc3", "mpc3"]);
+    assert_eq!(c.rows.len(), 16);
+    for v in &c.verdicts {
+        assert_eq!(v.cases.len(), 8);
+        assert!(
+            v.cases
+                .iter()
+                .all(|k| k.margin == Some(0.0) && !k.a_beats && !k.b_beats)
+        );
+        assert_eq!((v.a_beats, v.b_beats), (0.0, 0.0));
+        assert_eq!(v.margin_median, Some(0.0));
+        assert_eq!(v.margin_range, [Some(0.0), Some(0.0)]);
+    }
+}
+
+#[test]
+fn a_law_beats_its_halved_copy_exactly_where_its_runs_are_better() {
+    let dir = Scratch::new("ballplate-compare-halved");
+    // PD (Table 2: k = 0.09, 0.07 °/mm) against itself with both gains halved.
+    let c = compare_laws(&dir, &["pd", "pd:k=[0.045, 0.035]"]);
+    let v = c.verdicts.iter().find(|v| (v.a, v.b) == (0, 1)).unwrap();
+    let mut won = 0.0;
+    for (i, case) in v.cases.iter().enumerate() {
+        let s = i % c.seeds.len();
+        let plant = &c.rigs[case.rig].plant;
+        let (a, b) = (
+            ise_alone(&c, plant, 0, case.seed),
+            ise_alone(&c, plant, 1, case.seed),
+        );
+        // The comparison's rows are those runs, bit for bit.
+        assert_eq!(c.row(0, case.rig, s).ise_sum(), Some(a));
+        assert_eq!(c.row(1, case.rig, s).ise_sum(), Some(b));
+        assert_eq!(case.a_beats, a < b, "case {i}: {a} against {b}");
+        assert_eq!(case.margin, Some(a / b - 1.0));
+        if a < b {
+            won += case.weight;
+        }
+    }
+    assert!(
+        (v.a_beats - won).abs() < 1e-12,
+        "{} against {won}",
+        v.a_beats
+    );
+    assert!(
+        v.a_beats > 0.5,
+        "the halved copy should lose most rigs: {}",
+        v.a_beats
+    );
+    let [lo, hi] = v.a_beats_interval;
+    assert!(lo <= v.a_beats && v.a_beats <= hi && hi <= 1.0);
+}
+
+#[test]
+fn the_worst_rigs_plant_file_reruns_its_row_bit_for_bit() {
+    let dir = Scratch::new("ballplate-compare-worst");
+    let c = compare_laws(&dir, &["mpc3", "mpc3:solver=qp"]);
+    let mut checked = 0;
+    for v in &c.verdicts {
+        let w = v.worst.as_ref().expect("a worst rig");
+        // The worst is the largest margin.
+        let largest = v
+            .cases
+            .iter()
+            .filter_map(|k| k.margin)
+            .fold(f64::MIN, f64::max);
+        assert_eq!(w.margin, Some(largest));
+        let file = dir
+            .join("out")
+            .join(format!("worst_law{}_vs_law{}.toml", v.a, v.b));
+        let plant = load_plant_file(&file).unwrap();
+        assert_eq!(Some(ise_alone(&c, &plant, v.a, w.seed)), w.a.ise_sum());
+        assert_eq!(Some(ise_alone(&c, &plant, v.b, w.seed)), w.b.ise_sum());
+        checked += 1;
+    }
+    assert_eq!(checked, 2);
+}
+
+#[test]
+fn bad_laws_and_sets_are_bad_input_in_one_line() {
+    let dir = Scratch::new("ballplate-compare-bad");
+    let rigs = small_set(&dir);
+    let out = dir.join("out");
+    let try_compare = |laws: &[&str], rigs: &Path| compare_over(&dir, laws, rigs).unwrap_err();
+    let bad = |e: LabError, names: &[&str]| {
+        assert_eq!(e.kind, ErrorKind::Input, "{e}");
+        assert!(!e.message.contains('\n'), "{e}");
+        for n in names {
+            assert!(e.message.contains(n), "{e} does not name {n}");
+        }
+    };
+    bad(try_compare(&["mpc3", "mpc9"], &rigs), &["mpc9", "preset"]);
+    bad(try_compare(&["mpc3", "mpc3:solvr=qp"], &rigs), &["solvr"]);
+    bad(try_compare(&["mpc3"], &rigs), &["two laws"]);
+    let text = std::fs::read_to_string(&rigs).unwrap();
+    let write = |name: &str, t: &str| {
+        let p = dir.join(name);
+        std::fs::write(&p, t).unwrap();
+        p
+    };
+    bad(
+        try_compare(&["mpc3", "pd"], &write("empty.toml", "")),
+        &["empty.toml", "seeds"],
+    );
+    bad(
+        try_compare(&["mpc3", "pd"], &write("broken.toml", "seeds = [0\n")),
+        &["broken.toml"],
+    );
+    // A draw's key the model has no interval for, and one outside its interval.
+    let unknown = text.replacen(
+        "[[model.draw]]\n\"plant.ball.rolling_resistance\"",
+        "[[model.draw]]\n\"plant.ball.rolling_resistanc\"",
+        1,
+    );
+    assert_ne!(unknown, text);
+    bad(
+        try_compare(&["mpc3", "pd"], &write("unknown.toml", &unknown)),
+        &[
+            "unknown.toml",
+            "plant.ball.rolling_resistanc",
+            "no interval",
+        ],
+    );
+    let far = text.replacen(
+        "[[model.draw]]\n\"plant.ball.rolling_resistance\" = ",
+        "[[model.draw]]\n\"plant.ball.rolling_resistance\" = 0.5 #",
+        1,
+    );
+    bad(
+        try_compare(&["mpc3", "pd"], &write("far.toml", &far)),
+        &["far.toml", "plant.ball.rolling_resistance", "outside"],
+    );
+    assert!(!out.join("compare.json").exists());
+}
+
+#[test]
+fn the_same_set_gives_the_same_draws() {
+    let (a, b) = (
+        Scratch::new("ballplate-compare-draws-a"),
+        Scratch::new("ballplate-compare-draws-b"),
+    );
+    let text = |d: &Path| std::fs::read_to_string(small_set(d)).unwrap();
+    assert_eq!(text(&a), text(&b));
+}
