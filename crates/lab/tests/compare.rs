@@ -224,3 +224,61 @@ fn the_same_set_gives_the_same_draws() {
     let text = |d: &Path| std::fs::read_to_string(small_set(d)).unwrap();
     assert_eq!(text(&a), text(&b));
 }
+
+#[test]
+fn a_stopped_comparison_resumes_to_the_files_of_an_uninterrupted_one() {
+    use std::sync::Mutex;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    static STOP: AtomicBool = AtomicBool::new(false);
+    let dir = Scratch::new("ballplate-compare-resume");
+    let rigs = small_set(&dir);
+    let laws: Vec<String> = ["mpc3", "pd"].map(String::from).to_vec();
+    let sets = short();
+    let notices = Mutex::new(Vec::new());
+    let run_into = |out: &Path, stop_after: Option<usize>| {
+        compare(&CompareOptions {
+            input: CompareInput {
+                scene: &repo(SCENE),
+                laws: &laws,
+                rigs: &rigs,
+                sets: &sets,
+                out,
+                jobs: Some(1),
+            },
+            stop: stop_after.map(|_| &STOP),
+            build: "test".into(),
+            progress: &|n, _| {
+                if stop_after.is_some_and(|k| n >= k) {
+                    STOP.store(true, Ordering::SeqCst);
+                }
+            },
+            notice: &|l| notices.lock().unwrap().push(l.to_string()),
+        })
+    };
+    let (whole, resumed) = (dir.join("whole"), dir.join("resumed"));
+    run_into(&whole, None).unwrap();
+    let e = run_into(&resumed, Some(3)).unwrap_err();
+    assert_eq!(e.kind, ErrorKind::Interrupted, "{e}");
+    assert!(resumed.join("compare.journal.jsonl").is_file());
+    assert!(!resumed.join("compare.json").exists());
+    STOP.store(false, Ordering::SeqCst);
+    run_into(&resumed, None).unwrap();
+    assert!(
+        notices
+            .lock()
+            .unwrap()
+            .iter()
+            .any(|l| l.starts_with("resuming: 3 of 16")),
+        "{:?}",
+        notices.lock().unwrap()
+    );
+    assert!(!resumed.join("compare.journal.jsonl").exists());
+    for f in ["compare.json", "runs.csv", "worst_law0_vs_law1.toml"] {
+        let read = |d: &Path| std::fs::read_to_string(d.join(f)).unwrap();
+        assert_eq!(
+            read(&whole).replace("/whole/", "/"),
+            read(&resumed).replace("/resumed/", "/"),
+            "{f}"
+        );
+    }
+}

@@ -146,9 +146,9 @@ pub fn compare(o: &CompareOptions<'_>) -> Result<Comparison, LabError> {
     let (journal, done) = Journal::resume(&journal_path, &hash, &o.build, &wanted, o.notice)?;
     let mut rows: Vec<Option<Row>> = vec![None; points.len()];
     for (i, e) in &done {
-        rows[*i] = Some(serde_json::from_str(&e.json).map_err(|err| {
+        rows[*i] = Some(Row::from_journal(&e.json).ok_or_else(|| {
             LabError::input(format!(
-                "{}: run {i}: not a comparison's run ({err}): remove the journal",
+                "{}: run {i}: not a comparison's run: remove the journal",
                 journal_path.display()
             ))
         })?);
@@ -185,7 +185,7 @@ pub fn compare(o: &CompareOptions<'_>) -> Result<Comparison, LabError> {
                 index: p.index,
                 end: row.end.clone(),
                 csv: row.csv(&laws[row.law].spec),
-                json: serde_json::to_string(&row).map_err(|e| LabError::other(e.to_string()))?,
+                json: row.to_journal(),
             };
             journal.append(&entry).map(|()| Some(row))
         })?;
