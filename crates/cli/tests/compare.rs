@@ -129,6 +129,11 @@ fn bad_input_is_one_line_and_exit_2() {
         &run(&["mpc3", "mpc3:solver=fast"], &set),
         &["solver", "fast"],
     );
+    // A policy file that is not there is refused before any run, as `check` refuses it.
+    assert_bad_input(
+        &run(&["mpc3", "nothere.json"], &set),
+        &["nothere.json", "policy"],
+    );
     let write = |name: &str, text: &str| {
         let p = dir.join(name);
         std::fs::write(&p, text).unwrap();

@@ -1,5 +1,5 @@
-//! Two laws over a rig set: law A's ISE against law B's, one point per rig and seed, on log
-//! axes with the diagonal drawn, so the points below it are the rigs A wins.
+//! Two laws over a rig set: law A's ISE against law B's, one point per rig and seed, both axes
+//! from 0 on one scale with the diagonal drawn, so the points below it are the rigs A wins.
 
 use crate::PlotError;
 use crate::font::FAMILY;
@@ -51,20 +51,17 @@ fn draw<DB: DrawingBackend>(
     let (head, body) = root.split_vertically(30);
     head.titled(p.title, (FAMILY, 17)).map_err(e)?;
     // One range for both axes, so the diagonal is the square's.
-    let lo = points
-        .iter()
-        .map(|q| q.0.min(q.1))
-        .fold(f64::INFINITY, f64::min)
-        / 1.1;
-    let hi = points.iter().map(|q| q.0.max(q.1)).fold(0.0, f64::max) * 1.1;
+    let hi = points.iter().map(|q| q.0.max(q.1)).fold(0.0, f64::max) * 1.05;
     let mut chart = ChartBuilder::on(&body)
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(70)
-        .build_cartesian_2d((lo..hi).log_scale(), (lo..hi).log_scale())
+        .build_cartesian_2d(0.0..hi, 0.0..hi)
         .map_err(e)?;
     chart
         .configure_mesh()
+        .x_label_formatter(&|v| format!("{v:.0}"))
+        .y_label_formatter(&|v| format!("{v:.0}"))
         .x_desc(format!("ISE of {} [mm²·s]", p.b))
         .y_desc(format!("ISE of {} [mm²·s]", p.a))
         .label_style((FAMILY, 12))
@@ -73,7 +70,7 @@ fn draw<DB: DrawingBackend>(
         .map_err(e)?;
     chart
         .draw_series(LineSeries::new(
-            [(lo, lo), (hi, hi)],
+            [(0.0, 0.0), (hi, hi)],
             BLACK.mix(0.6).stroke_width(1),
         ))
         .map_err(e)?;

@@ -111,11 +111,13 @@ fn prepare(o: &CompareInput<'_>) -> Result<Prepared, LabError> {
             o.scene.display()
         ))
     })?;
-    // Each law on the scene alone first, so a bad option is named in a short line.
+    // Each law on the scene alone first, so a bad option is named in a short line; its
+    // controller designed too (a policy file read), as `check` does, before any run.
     for law in &laws {
         let keys: Vec<Override> = o.sets.iter().chain(&law.overrides).cloned().collect();
-        overrides::parse_scene(&text, o.scene, &keys)
-            .map_err(|e| LabError::input(format!("law `{}`: {}", law.spec, e.0)))?;
+        let err = |m: String| LabError::input(format!("law `{}`: {m}", law.spec));
+        let scene = overrides::parse_scene(&text, o.scene, &keys).map_err(|e| err(e.0))?;
+        crate::controller::plan(&scene).map_err(|e| err(format!("{}: {e}", o.scene.display())))?;
     }
     let set = RigSet::load(o.rigs)?;
     let rigs = set.rigs(o.rigs)?;
