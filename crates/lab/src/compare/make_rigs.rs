@@ -265,13 +265,13 @@ pub fn make_rigs(o: &MakeRigs, set_dir: &Path) -> Result<Selection, LabError> {
     for s in &mut scores {
         s.weight /= total;
     }
-    Ok(Selection {
-        set: RigSet {
-            seeds: o.seeds.clone(),
-            models,
-        },
-        scores,
-    })
+    let set = RigSet {
+        seeds: o.seeds.clone(),
+        models,
+    };
+    // What is written must load: a report's interval the wrong way round fails here.
+    set.check().map_err(LabError::input)?;
+    Ok(Selection { set, scores })
 }
 
 impl Selection {

@@ -111,7 +111,9 @@ impl RigSet {
         Ok(set)
     }
 
-    fn check(&self) -> Result<(), String> {
+    /// The checks of a loaded set: seeds, unique names, weights, keys, draws inside their
+    /// intervals.
+    pub(super) fn check(&self) -> Result<(), String> {
         if self.seeds.is_empty() {
             return Err("seeds must hold at least one seed".into());
         }
