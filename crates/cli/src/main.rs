@@ -196,6 +196,10 @@ enum Command {
         /// Parallel runs (default: the number of cores).
         #[arg(long)]
         jobs: Option<usize>,
+        /// Fly every law on the emulated Cortex-M4 (QEMU), each in its image, in lock-step
+        /// with the twin, as `run --pil` does.
+        #[arg(long)]
+        pil: bool,
         /// Replace one scene key of every run (after the rig's plant, before the law's keys).
         #[arg(long = "set", value_name = "KEY=VALUE", value_parser = ballplate_lab::overrides::parse)]
         overrides: Vec<Override>,
@@ -465,19 +469,24 @@ fn main() -> ExitCode {
             rigs,
             out,
             jobs,
+            pil,
             overrides,
             json,
-        } => compare_cmd::run(
-            ballplate_lab::compare::CompareInput {
-                scene: &scene,
-                laws: &laws,
-                rigs: &rigs,
-                sets: &overrides,
-                out: &out,
-                jobs,
-            },
-            json,
-        ),
+        } => {
+            let elf = pil.then(ballplate_lab::pil::default_elf);
+            compare_cmd::run(
+                ballplate_lab::compare::CompareInput {
+                    scene: &scene,
+                    laws: &laws,
+                    rigs: &rigs,
+                    sets: &overrides,
+                    out: &out,
+                    jobs,
+                    pil: elf.as_deref(),
+                },
+                json,
+            )
+        }
         Command::Rigs {
             reports,
             out,

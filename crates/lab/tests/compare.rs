@@ -55,6 +55,7 @@ fn compare_over(dir: &Path, laws: &[&str], rigs: &Path) -> Result<Comparison, La
             sets: &sets,
             out: &out,
             jobs: Some(2),
+            pil: None,
         },
         stop: None,
         build: "test".into(),
@@ -244,6 +245,7 @@ fn a_stopped_comparison_resumes_to_the_files_of_an_uninterrupted_one() {
                 sets: &sets,
                 out,
                 jobs: Some(1),
+                pil: None,
             },
             stop: stop_after.map(|_| &STOP),
             build: "test".into(),
@@ -281,4 +283,46 @@ fn a_stopped_comparison_resumes_to_the_files_of_an_uninterrupted_one() {
             "{f}"
         );
     }
+}
+
+#[test]
+#[ignore = "needs qemu-system-arm and the firmware's PIL images; .ci/run runs it"]
+fn a_comparison_flown_on_the_m4_is_the_hosts_run_for_run() {
+    // The presets' image, the constrained MPC's and a learned policy's, over the small set:
+    // every run's row equals the host's bit for bit, and so does the verdict.
+    let laws = ["mpc3", "mpc3:solver=qp", "scenes/policies/ars_linear.json"];
+    let laws: Vec<String> = laws
+        .iter()
+        .map(|l| l.replace("scenes/", &format!("{}/", repo("scenes").display())))
+        .collect();
+    let dir = Scratch::new("ballplate-compare-pil");
+    let rigs = small_set(&dir);
+    let sets = short();
+    let elf = ballplate_lab::pil::default_elf();
+    let run = |out: &Path, pil: Option<&Path>| {
+        compare(&CompareOptions {
+            input: CompareInput {
+                scene: &repo(SCENE),
+                laws: &laws,
+                rigs: &rigs,
+                sets: &sets,
+                out,
+                jobs: Some(2),
+                pil,
+            },
+            stop: None,
+            build: "test".into(),
+            progress: &|_, _| {},
+            notice: &|_| {},
+        })
+        .unwrap()
+    };
+    let sil = run(&dir.join("sil"), None);
+    let pil = run(&dir.join("pil"), Some(&elf));
+    assert_eq!((sil.backend, pil.backend), ("sil", "pil"));
+    assert_eq!(sil.rows.len(), pil.rows.len());
+    for (a, b) in sil.rows.iter().zip(&pil.rows) {
+        assert_eq!(a.to_journal(), b.to_journal(), "run {}", a.index);
+    }
+    assert_eq!(format!("{:?}", sil.verdicts), format!("{:?}", pil.verdicts));
 }

@@ -17,11 +17,16 @@ pub fn table(c: &Comparison) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "{} rigs × {} seeds, {} laws on {}",
+        "{} rigs × {} seeds, {} laws on {}{}",
         c.rigs.len(),
         c.seeds.len(),
         c.laws.len(),
-        c.scene.display()
+        c.scene.display(),
+        if c.backend == "pil" {
+            ", each flown on the emulated M4"
+        } else {
+            ""
+        }
     );
     let _ = writeln!(
         s,

@@ -35,6 +35,9 @@ pub struct CompareInput<'a> {
     pub out: &'a Path,
     /// Parallel runs (default: one per core).
     pub jobs: Option<usize>,
+    /// Fly every law on the emulated M4: the presets' PIL image (`pil::default_elf`), the
+    /// image of each other law beside it. `None`: on the host.
+    pub pil: Option<&'a Path>,
 }
 
 /// What to compare and how.
@@ -58,6 +61,8 @@ pub struct Comparison {
     pub scene: PathBuf,
     /// The rig set file.
     pub rig_set: PathBuf,
+    /// Where the laws ran: `"sil"` (the host) or `"pil"` (the emulated M4).
+    pub backend: &'static str,
     /// The laws.
     pub laws: Vec<Law>,
     /// The rigs that weigh.
@@ -142,7 +147,9 @@ pub fn compare(o: &CompareOptions<'_>) -> Result<Comparison, LabError> {
     } = prepare(&o.input)?;
     let input = &o.input;
     crate::files::ready_dir(input.out)?;
-    let hash = sweep_hash(&points, &format!("ballplate compare 1\n{HEADER}"))?;
+    // A PIL comparison is its own: its journal is not a host comparison's.
+    let backend = if input.pil.is_some() { " pil" } else { "" };
+    let hash = sweep_hash(&points, &format!("ballplate compare 1{backend}\n{HEADER}"))?;
     let journal_path = input.out.join("compare.journal.jsonl");
     let wanted: BTreeSet<usize> = points.iter().map(|p| p.index).collect();
     let (journal, done) = Journal::resume(&journal_path, &hash, &o.build, &wanted, o.notice)?;
@@ -170,7 +177,16 @@ pub fn compare(o: &CompareOptions<'_>) -> Result<Comparison, LabError> {
     };
     let finished =
         crate::parallel::map_until_stop(&pending, input.jobs, o.stop, o.progress, |p| {
-            let r = run_preset(p, o.stop);
+            let r = match input.pil {
+                None => run_preset(p, o.stop),
+                Some(elf) => {
+                    let options = crate::RunOptions {
+                        stop: o.stop,
+                        ..crate::RunOptions::default()
+                    };
+                    crate::run_with(&p.scene, Some(p.seed), crate::Backend::Pil { elf }, options)
+                }
+            };
             // A run cut short by a stop is no result: not journaled, run again on resume.
             if matches!(&r, Ok(r) if r.end == End::Interrupted) {
                 return Ok(None);
@@ -216,6 +232,7 @@ pub fn compare(o: &CompareOptions<'_>) -> Result<Comparison, LabError> {
     let mut c = Comparison {
         scene: input.scene.to_path_buf(),
         rig_set: input.rigs.to_path_buf(),
+        backend: if input.pil.is_some() { "pil" } else { "sil" },
         laws,
         rigs,
         seeds: set.seeds,

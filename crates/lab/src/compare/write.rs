@@ -85,6 +85,7 @@ pub fn to_json(c: &Comparison, worst: &[Option<PathBuf>]) -> serde_json::Value {
     json!({
         "scene": c.scene.display().to_string(),
         "rig_set": c.rig_set.display().to_string(),
+        "backend": c.backend,
         "seeds": c.seeds,
         "set": c.sets.iter().map(ToString::to_string).collect::<Vec<_>>(),
         "laws": c.laws.iter().enumerate().map(|(i, l)| json!({
