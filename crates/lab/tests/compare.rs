@@ -45,17 +45,26 @@ fn short() -> Vec<Override> {
 /// `laws` compared on the short scene over `rigs` into `dir/out`.
 fn compare_over(dir: &Path, laws: &[&str], rigs: &Path) -> Result<Comparison, LabError> {
     let laws: Vec<String> = laws.iter().map(ToString::to_string).collect();
+    compare_into(&dir.join("out"), &laws, rigs, None)
+}
+
+/// `laws` compared on the short scene over `rigs` into `out`, on the host or (`pil`) the M4.
+fn compare_into(
+    out: &Path,
+    laws: &[String],
+    rigs: &Path,
+    pil: Option<&Path>,
+) -> Result<Comparison, LabError> {
     let sets = short();
-    let out = dir.join("out");
     compare(&CompareOptions {
         input: CompareInput {
             scene: &repo(SCENE),
-            laws: &laws,
+            laws,
             rigs,
             sets: &sets,
-            out: &out,
+            out,
             jobs: Some(2),
-            pil: None,
+            pil,
         },
         stop: None,
         build: "test".into(),
@@ -297,28 +306,9 @@ fn a_comparison_flown_on_the_m4_is_the_hosts_run_for_run() {
         .collect();
     let dir = Scratch::new("ballplate-compare-pil");
     let rigs = small_set(&dir);
-    let sets = short();
     let elf = ballplate_lab::pil::default_elf();
-    let run = |out: &Path, pil: Option<&Path>| {
-        compare(&CompareOptions {
-            input: CompareInput {
-                scene: &repo(SCENE),
-                laws: &laws,
-                rigs: &rigs,
-                sets: &sets,
-                out,
-                jobs: Some(2),
-                pil,
-            },
-            stop: None,
-            build: "test".into(),
-            progress: &|_, _| {},
-            notice: &|_| {},
-        })
-        .unwrap()
-    };
-    let sil = run(&dir.join("sil"), None);
-    let pil = run(&dir.join("pil"), Some(&elf));
+    let sil = compare_into(&dir.join("sil"), &laws, &rigs, None).unwrap();
+    let pil = compare_into(&dir.join("pil"), &laws, &rigs, Some(&elf)).unwrap();
     assert_eq!((sil.backend, pil.backend), ("sil", "pil"));
     assert_eq!(sil.rows.len(), pil.rows.len());
     for (a, b) in sil.rows.iter().zip(&pil.rows) {
