@@ -483,6 +483,7 @@ fn main() -> ExitCode {
                     out: &out,
                     jobs,
                     pil: elf.as_deref(),
+                    own_laws: &[],
                 },
                 json,
             )

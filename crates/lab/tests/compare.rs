@@ -65,6 +65,7 @@ fn compare_into(
             out,
             jobs: Some(2),
             pil,
+            own_laws: &[],
         },
         stop: None,
         build: "test".into(),
@@ -255,6 +256,7 @@ fn a_stopped_comparison_resumes_to_the_files_of_an_uninterrupted_one() {
                 out,
                 jobs: Some(1),
                 pil: None,
+                own_laws: &[],
             },
             stop: stop_after.map(|_| &STOP),
             build: "test".into(),
@@ -315,4 +317,50 @@ fn a_comparison_flown_on_the_m4_is_the_hosts_run_for_run() {
         assert_eq!(a.to_journal(), b.to_journal(), "run {}", a.index);
     }
     assert_eq!(format!("{:?}", sil.verdicts), format!("{:?}", pil.verdicts));
+}
+
+#[test]
+fn a_callers_own_law_runs_in_the_comparison_as_it_runs_alone() {
+    // The caller's law here is MPC3 flown by the caller (`ballplate_lab::run` on the run's
+    // scene and seed): it must tie with the preset on every case, and its rows must be the
+    // runs the caller's function made.
+    let dir = Scratch::new("ballplate-compare-own");
+    let rigs = small_set(&dir);
+    let calls = std::sync::atomic::AtomicUsize::new(0);
+    let mine = |s: &ballplate_lab::Scene, seed: u64| {
+        calls.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        run(s, Some(seed)).map_err(|e| e.to_string())
+    };
+    let own = [ballplate_lab::compare::OwnLaw {
+        name: "mine",
+        run: &mine,
+    }];
+    let laws = ["mine".to_string(), "mpc3".to_string()];
+    let sets = short();
+    let c = compare(&CompareOptions {
+        input: CompareInput {
+            scene: &repo(SCENE),
+            laws: &laws,
+            rigs: &rigs,
+            sets: &sets,
+            out: &dir.join("out"),
+            jobs: Some(2),
+            pil: None,
+            own_laws: &own,
+        },
+        stop: None,
+        build: "test".into(),
+        progress: &|_, _| {},
+        notice: &|_| {},
+    })
+    .unwrap();
+    assert_eq!(calls.into_inner(), c.rows.len() / 2);
+    let v = &c.verdicts[0];
+    assert_eq!((v.a, v.b), (0, 1));
+    for case in &v.cases {
+        assert_eq!(case.margin, Some(0.0), "{case:?}");
+    }
+    // An own law's name that is neither given nor a preset is refused as any unknown law.
+    let e = compare_over(&dir, &["yours", "mpc3"], &rigs).unwrap_err();
+    assert!(e.to_string().contains("law `yours`"), "{e}");
 }

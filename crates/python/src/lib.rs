@@ -8,6 +8,7 @@
 #![allow(clippy::useless_conversion)]
 
 mod args;
+mod compare;
 mod law;
 mod lockstep;
 mod policy_env;
@@ -34,6 +35,7 @@ fn _ballplate(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(studies::sweep_point, m)?)?;
     m.add_function(wrap_pyfunction!(studies::sweep_table, m)?)?;
     m.add_function(wrap_pyfunction!(studies::calibrate_plant, m)?)?;
+    m.add_function(wrap_pyfunction!(compare::compare, m)?)?;
     m.add_class::<twin::Twin>()?;
     m.add_class::<twin::PresetController>()?;
     m.add_class::<twin::TickRecord>()?;

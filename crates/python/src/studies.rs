@@ -25,7 +25,7 @@ use std::time::Instant;
 /// A library error as the Python exception for its kind: bad input `ValueError`, a stop
 /// `KeyboardInterrupt` (saying what was kept), the rest `RuntimeError`; the command line's
 /// message in each.
-fn py_err(e: LabError) -> PyErr {
+pub fn py_err(e: LabError) -> PyErr {
     match e.kind {
         ErrorKind::Input => PyValueError::new_err(e.message),
         ErrorKind::Interrupted => PyKeyboardInterrupt::new_err(e.message),
@@ -35,7 +35,7 @@ fn py_err(e: LabError) -> PyErr {
 
 /// The build of this extension (the hash of its file), for the sweep journal: a journal
 /// written by another build (other physics) is refused, as `ballplate sweep` refuses one.
-fn this_extension(py: Python<'_>) -> PyResult<String> {
+pub fn this_extension(py: Python<'_>) -> PyResult<String> {
     let file: PathBuf = py
         .import("ballplate._ballplate")?
         .getattr("__file__")?

@@ -2,7 +2,8 @@
 //! `mpc3:lag_s=[0.05,0.05],n=30`, or a learned policy file, `scenes/policies/x.json` (in the
 //! scene's preset's loop) or `mpc3:policy=x.json`. Each option is a `controller.*` key of the
 //! scene, applied as `--set controller.KEY=VALUE` would be, so a law is checked exactly as a
-//! scene line is.
+//! scene line is. A caller's own law ([`OwnLaw`]: a Python function, a Rust law through the
+//! trait) is named by its name and runs in the scene's preset's loop.
 
 use crate::overrides::{self, Override};
 use ballplate_design::presets::Preset;
@@ -14,6 +15,16 @@ pub struct Law {
     pub spec: String,
     /// The `controller.*` keys it sets, in order.
     pub overrides: Vec<Override>,
+}
+
+/// A law the caller brings: its name in tables and how it flies one run (the scene with the
+/// rig's plant and the `--set` keys, the panel seed). It runs on the comparison's threads.
+#[derive(Clone, Copy)]
+pub struct OwnLaw<'a> {
+    /// The law's name, as `--law` would give it (not a preset's name or a policy file).
+    pub name: &'a str,
+    /// One run.
+    pub run: &'a (dyn Fn(&crate::Scene, u64) -> Result<crate::RunResult, String> + Sync),
 }
 
 /// Splits `a=1,b=[1,2]` at the commas outside brackets and quotes.

@@ -18,7 +18,7 @@ pub mod summary;
 pub mod verdict;
 pub mod write;
 
-pub use law::{Law, parse_law};
+pub use law::{Law, OwnLaw, parse_law};
 pub use make_rigs::{MakeRigs, Selection, make_rigs};
 pub use rig_set::{Rig, RigSet};
 pub use run::{CompareInput, CompareOptions, Comparison, compare};

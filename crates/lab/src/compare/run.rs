@@ -4,7 +4,7 @@
 //! verdicts are computed and the outputs written, each atomically, and the journal removed.
 
 use super::case::{Place, cases, index};
-use super::law::{Law, parse_law};
+use super::law::{Law, OwnLaw, parse_law};
 use super::rig_set::{Rig, RigSet};
 use super::row::{HEADER, Row};
 use super::summary::{LawSummary, summary};
@@ -35,6 +35,8 @@ pub struct CompareInput<'a> {
     pub out: &'a Path,
     /// Parallel runs (default: one per core).
     pub jobs: Option<usize>,
+    /// The caller's own laws, by name: a law of `laws` with one of these names runs through it.
+    pub own_laws: &'a [OwnLaw<'a>],
     /// Fly every law on the emulated M4: the presets' PIL image (`pil::default_elf`), the
     /// image of each other law beside it. `None`: on the host.
     pub pil: Option<&'a Path>,
@@ -104,10 +106,21 @@ fn prepare(o: &CompareInput<'_>) -> Result<Prepared, LabError> {
             o.laws.len()
         )));
     }
+    if o.pil.is_some() && !o.own_laws.is_empty() {
+        return Err(LabError::input(
+            "compare --pil: a caller's own law runs on the host only".to_string(),
+        ));
+    }
     let laws = o
         .laws
         .iter()
-        .map(|l| parse_law(l))
+        .map(|l| match o.own_laws.iter().any(|own| own.name == l) {
+            true => Ok(Law {
+                spec: l.clone(),
+                overrides: Vec::new(),
+            }),
+            false => parse_law(l),
+        })
         .collect::<Result<Vec<_>, _>>()
         .map_err(LabError::input)?;
     let text = std::fs::read_to_string(o.scene).map_err(|e| {
@@ -177,9 +190,14 @@ pub fn compare(o: &CompareOptions<'_>) -> Result<Comparison, LabError> {
     };
     let finished =
         crate::parallel::map_until_stop(&pending, input.jobs, o.stop, o.progress, |p| {
-            let r = match input.pil {
-                None => run_preset(p, o.stop),
-                Some(elf) => {
+            let own = input
+                .own_laws
+                .iter()
+                .find(|own| own.name == laws[p.index % laws.len()].spec);
+            let r = match (own, input.pil) {
+                (Some(own), _) => (own.run)(&p.scene, p.seed),
+                (None, None) => run_preset(p, o.stop),
+                (None, Some(elf)) => {
                     let options = crate::RunOptions {
                         stop: o.stop,
                         ..crate::RunOptions::default()

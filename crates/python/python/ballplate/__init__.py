@@ -5,8 +5,9 @@ Everything here calls the library the ``ballplate`` command calls:
 * :func:`run` — one scene run as ``ballplate run`` runs it; ``.metrics`` is the dict
   ``ballplate run --json`` prints, ``.table()`` the run CSV's columns, ``.save(rrd, csv)``
   its files.
-* :func:`replay`, :func:`sweep`, :func:`calibrate` — ``ballplate replay``, ``sweep`` (journal
-  and resume included) and ``calibrate`` with the same options; results as the commands'
+* :func:`replay`, :func:`sweep`, :func:`calibrate`, :func:`compare` — ``ballplate replay``,
+  ``sweep`` (journal and resume included), ``calibrate`` and ``compare`` (Python callables
+  among its laws) with the same options; results as the commands'
   ``--json`` objects with DataFrames (:mod:`ballplate.studies`). :func:`ballplate.ray.sweep`
   runs a sweep's points as Ray tasks and gives the same table.
 * :class:`Twin` — the steppable twin, one control period per ``step``.
@@ -33,14 +34,16 @@ from ._ballplate import (
     load_scene as check,
     run,
 )
-from .studies import Calibration, Replay, Sweep, calibrate, replay, sweep
+from .studies import Calibration, Comparison, Replay, Sweep, calibrate, compare, replay, sweep
 
 __all__ = [
     "CSV_HEADER",
     "Calibration",
+    "Comparison",
     "Replay",
     "Sweep",
     "calibrate",
+    "compare",
     "replay",
     "sweep",
     "PresetController",

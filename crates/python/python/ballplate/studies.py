@@ -283,3 +283,67 @@ def calibrate(calibration, *, out="out/calibration", jobs=None, seed=0, at=None,
     """
     return Calibration(_ballplate.calibrate(calibration, out=out, jobs=jobs, seed=seed, at=at,
                                             set=set, plant=plant, fresh=fresh))
+
+
+class Comparison:
+    """A finished comparison (``ballplate compare``): ``compare.json``'s object, the table
+    ``ballplate compare`` prints, and every run as a DataFrame."""
+
+    def __init__(self, d: dict):
+        #: The object of ``OUT/compare.json`` (``ballplate compare --json``).
+        self.json: dict = d["json"]
+        #: The table ``ballplate compare`` prints.
+        self.table: str = d["table"]
+        #: The files written: ``compare.json``, ``runs.csv``, the worst rigs' plant files.
+        self.files: list[str] = [str(f) for f in d["files"]]
+        #: Lines worth telling (a resume, a run that failed).
+        self.notices: list[str] = d["notices"]
+
+    @property
+    def verdicts(self) -> list[dict]:
+        """Every ordered pair (A, B): ``a_beats`` (the weighted share of cases A wins),
+        ``a_beats_interval``, ``b_beats``, the margin's quantiles, the worst case, …"""
+        return self.json["verdicts"]
+
+    @property
+    def runs(self):
+        """``OUT/runs.csv``: one row per law, rig and seed (pandas DataFrame)."""
+        import pandas as pd
+
+        return pd.read_csv(self.files[1])
+
+    def __repr__(self) -> str:
+        return self.table
+
+
+def compare(scene, laws, *, rigs="scenes/rigs/plausible.toml", out="out/compare", jobs=None,
+            set=None) -> Comparison:
+    """Compares two or more laws on ``scene`` over the plausible-rig set ``rigs``, as
+    ``ballplate compare SCENE --law … --rigs RIGS --out OUT`` does (journal and resume
+    included; the plots are the command line's).
+
+    A law is a name as ``--law`` takes it (``"mpc3"``, ``"mpc3:solver=qp"``, a policy file), a
+    Python callable ``law(x, setpoint, u_prev) -> [phi, theta]`` as ``ballplate.run(scene,
+    law=f)`` takes it (named by its ``__name__``), or a ``(name, callable)`` pair. A callable
+    runs in the scene's preset's loop; its runs take turns for the GIL, the others run beside
+    them. A journal knows a callable by its name only: give a changed function a new name, or
+    a new ``out``. ``set``: applied to every run, after the rig's plant (``--set``).
+    """
+    names: list[str] = []
+    own: dict = {}
+    for law in laws:
+        if isinstance(law, (str, os.PathLike)):
+            name, f = os.fspath(law), None
+        elif isinstance(law, tuple) and len(law) == 2 and callable(law[1]):
+            name, f = str(law[0]), law[1]
+        elif callable(law):
+            name, f = getattr(law, "__name__", "law"), law
+        else:
+            raise TypeError(f"law {law!r}: a name, a callable or a (name, callable) pair")
+        if name in names:
+            raise ValueError(f"law `{name}` is given twice: name each law once")
+        names.append(name)
+        if f is not None:
+            own[name] = f
+    return Comparison(_ballplate.compare(os.fspath(scene), names, rigs=os.fspath(rigs),
+                                         out=os.fspath(out), jobs=jobs, set=set, own=own))
