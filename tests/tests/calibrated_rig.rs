@@ -119,7 +119,7 @@ fn every_paper_fault_and_policy_scene_runs_on_the_calibrated_rig() {
     for (folder, scenes) in [
         ("scenes/paper", 10),
         ("scenes/faults", 33),
-        ("scenes/policies", 2),
+        ("scenes/policies", 4),
     ] {
         let mut n = 0;
         for entry in std::fs::read_dir(ballplate_tests::repo_path(folder)).unwrap() {
