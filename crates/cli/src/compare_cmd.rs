@@ -2,7 +2,7 @@
 //! [--set K=V] [--json]` and `ballplate rigs REPORT.json… --out FILE`: arguments, progress,
 //! the plots and printing around `ballplate_lab::compare`.
 
-use crate::parallel::Progress;
+use crate::parallel::LazyProgress;
 use crate::{Failure, interrupt, output};
 use ballplate_lab::compare::write::worst_name;
 use ballplate_lab::compare::{
@@ -10,16 +10,10 @@ use ballplate_lab::compare::{
 };
 use ballplate_lab::sweep::journal::this_build;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 
 pub fn run(input: CompareInput<'_>, json: bool) -> Result<(), Failure> {
-    let progress: Mutex<Option<Progress>> = Mutex::new(None);
-    let on_done = |n: usize, total: usize| {
-        if let Ok(mut p) = progress.lock() {
-            p.get_or_insert_with(|| Progress::new(total, "runs"))
-                .done(n, total);
-        }
-    };
+    let progress = LazyProgress::new("runs");
+    let on_done = |n: usize, total: usize| progress.done(n, total);
     let notice = |line: &str| eprintln!("compare: {line}");
     let options = CompareOptions {
         input,
@@ -29,7 +23,7 @@ pub fn run(input: CompareInput<'_>, json: bool) -> Result<(), Failure> {
         notice: &notice,
     };
     let c = compare(&options);
-    drop(progress.lock().map(|mut p| p.take()));
+    progress.finish();
     let c = c.map_err(Failure::from)?;
     let plots = plots(&c, input.out)?;
     if json {

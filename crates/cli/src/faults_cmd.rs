@@ -4,7 +4,7 @@
 
 use crate::Failure;
 use crate::output::{ready_dir, write_atomically};
-use crate::parallel::Progress;
+use crate::parallel::LazyProgress;
 use crate::run_cmd::write_outputs;
 use ballplate_lab::fault_table::{fault_rows, markdown};
 use ballplate_lab::overrides::Override;
@@ -19,15 +19,10 @@ pub fn run(
     if let Some(out) = out {
         ready_dir(out)?;
     }
-    let progress: std::sync::Mutex<Option<Progress>> = std::sync::Mutex::new(None);
-    let on_done = |n: usize, total: usize| {
-        if let Ok(mut p) = progress.lock() {
-            p.get_or_insert_with(|| Progress::new(total, "fault runs"))
-                .done(n, total);
-        }
-    };
+    let progress = LazyProgress::new("fault runs");
+    let on_done = |n: usize, total: usize| progress.done(n, total);
     let rows = fault_rows(dir, overrides, jobs, &on_done);
-    drop(progress.lock().map(|mut p| p.take()));
+    progress.finish();
     let rows = rows.map_err(Failure::from)?;
     let table = markdown(&rows);
     if let Some(out) = out {

@@ -3,6 +3,7 @@
 
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
+use std::sync::Mutex;
 use std::time::Instant;
 
 /// Shows the progress of `total` items called `what`.
@@ -46,5 +47,34 @@ impl Progress {
 impl Drop for Progress {
     fn drop(&mut self) {
         self.bar.finish_and_clear();
+    }
+}
+
+/// A progress shown from the first item done on (only then is the total known), and cleared
+/// by [`LazyProgress::finish`] before the command prints its result.
+pub struct LazyProgress {
+    what: &'static str,
+    bar: Mutex<Option<Progress>>,
+}
+
+impl LazyProgress {
+    pub fn new(what: &'static str) -> Self {
+        Self {
+            what,
+            bar: Mutex::new(None),
+        }
+    }
+
+    /// One more item done: `n` of `total`.
+    pub fn done(&self, n: usize, total: usize) {
+        if let Ok(mut p) = self.bar.lock() {
+            p.get_or_insert_with(|| Progress::new(total, self.what))
+                .done(n, total);
+        }
+    }
+
+    /// Clears the bar.
+    pub fn finish(&self) {
+        drop(self.bar.lock().map(|mut p| p.take()));
     }
 }

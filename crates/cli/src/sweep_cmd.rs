@@ -2,14 +2,13 @@
 //! `ballplate sweep-merge DIR... [--out DIR]`: arguments, progress and printing around
 //! `ballplate_lab::sweep` (journal, resume, table, manifest, merge).
 
-use crate::parallel::Progress;
+use crate::parallel::LazyProgress;
 use crate::{Failure, interrupt};
 use ballplate_lab::overrides::Override;
 use ballplate_lab::sweep::journal::this_build;
 use ballplate_lab::sweep::table::pretty_array;
 use ballplate_lab::sweep::{SweepOptions, run_preset, run_sweep};
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 
 pub fn run(
     path: &Path,
@@ -20,13 +19,8 @@ pub fn run(
     plant: &[Override],
 ) -> Result<(), Failure> {
     // The bar is made once the number of pending runs is known (at the first finished run).
-    let progress: Mutex<Option<Progress>> = Mutex::new(None);
-    let on_done = |n: usize, total: usize| {
-        if let Ok(mut p) = progress.lock() {
-            p.get_or_insert_with(|| Progress::new(total, "runs"))
-                .done(n, total);
-        }
-    };
+    let progress = LazyProgress::new("runs");
+    let on_done = |n: usize, total: usize| progress.done(n, total);
     let notice = |line: &str| eprintln!("sweep: {line}");
     let options = SweepOptions {
         jobs,
@@ -39,7 +33,7 @@ pub fn run(
         run_point: &run_preset,
     };
     let outcome = run_sweep(path, out, &options);
-    drop(progress.lock().map(|mut p| p.take()));
+    progress.finish();
     let outcome = outcome.map_err(Failure::from)?;
     if json {
         let runs: Vec<&str> = outcome.entries.iter().map(|e| e.json.as_str()).collect();
