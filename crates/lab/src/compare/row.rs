@@ -23,7 +23,7 @@ pub struct Row {
     pub seed: u64,
     /// How the run ended (`completed`, a plant end, or `error`).
     pub end: String,
-    /// ISE of x and y, mm²·s (as `run --json`'s `ise`).
+    /// ISE of x and y, cm²·sample (as `run --json`'s `ise`).
     pub ise: [f64; 2],
     /// Mean settling time of x and y, s (`None`: does not settle).
     pub settling_s: [Option<f64>; 2],

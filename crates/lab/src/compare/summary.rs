@@ -17,7 +17,7 @@ pub struct LawSummary {
     pub completed: f64,
     /// Weighted share of its runs that settle on both axes.
     pub settled: f64,
-    /// Weighted mean ISE (x + y) of the completed runs, mm²·s.
+    /// Weighted mean ISE (x + y) of the completed runs, cm²·sample.
     pub ise: Option<f64>,
     /// Weighted mean settling time (mean of the axes) of the runs that settle on both, s.
     pub settling_s: Option<f64>,
