@@ -1,17 +1,27 @@
 //! `ballplate compare <scene.toml> --law L --law L2 … [--rigs FILE] [--out DIR] [--jobs N]
-//! [--set K=V] [--json]` and `ballplate rigs REPORT.json… --out FILE`: arguments, progress,
+//! [--set K=V] [--shard I/N | --merge DIR…] [--json]` and `ballplate rigs REPORT.json… --out FILE`: arguments, progress,
 //! the plots and printing around `ballplate_lab::compare`.
 
 use crate::parallel::LazyProgress;
 use crate::{Failure, interrupt, output};
-use ballplate_lab::compare::write::worst_name;
 use ballplate_lab::compare::{
-    CompareInput, CompareOptions, Comparison, MakeRigs, compare, make_rigs, report,
+    CompareInput, CompareOptions, Comparison, MakeRigs, compare, compare_merged, compare_shard,
+    make_rigs, report,
 };
 use ballplate_lab::sweep::journal::this_build;
 use std::path::{Path, PathBuf};
 
-pub fn run(input: CompareInput<'_>, json: bool) -> Result<(), Failure> {
+/// Which part of the comparison this process does.
+pub enum Part<'a> {
+    /// Every run, then the verdicts.
+    Whole,
+    /// The runs of shard (I, N) only, kept for a merge.
+    Shard((usize, usize)),
+    /// No run: the shards in these folders joined, then the verdicts.
+    Merge(&'a [PathBuf]),
+}
+
+pub fn run(input: CompareInput<'_>, part: Part<'_>, json: bool) -> Result<(), Failure> {
     let progress = LazyProgress::new("runs");
     let on_done = |n: usize, total: usize| progress.done(n, total);
     let notice = |line: &str| eprintln!("compare: {line}");
@@ -22,7 +32,24 @@ pub fn run(input: CompareInput<'_>, json: bool) -> Result<(), Failure> {
         progress: &on_done,
         notice: &notice,
     };
-    let c = compare(&options);
+    let c = match part {
+        Part::Whole => compare(&options),
+        Part::Merge(dirs) => compare_merged(&options, dirs),
+        Part::Shard(shard) => {
+            let done = compare_shard(&options, shard);
+            progress.finish();
+            let done = done.map_err(Failure::from)?;
+            println!(
+                "shard {}/{}: {} of the {} runs in {}; join the shards with the same command and --merge DIR…",
+                shard.0,
+                shard.1,
+                done.runs,
+                done.total,
+                done.file.display()
+            );
+            return Ok(());
+        }
+    };
     progress.finish();
     let c = c.map_err(Failure::from)?;
     let plots = plots(&c, input.out)?;
@@ -46,45 +73,12 @@ pub fn run(input: CompareInput<'_>, json: bool) -> Result<(), Failure> {
     Ok(())
 }
 
-/// One picture per pair (A < B): A's ISE against B's on every case both complete.
+/// Every pair's picture (`ballplate_plot::plot_comparison`).
 fn plots(c: &Comparison, out: &Path) -> Result<Vec<PathBuf>, Failure> {
-    let mut files = Vec::new();
-    for v in c.verdicts.iter().filter(|v| v.a < v.b) {
-        let points: Vec<(f64, f64)> = v
-            .cases
-            .iter()
-            .enumerate()
-            .filter_map(|(i, case)| {
-                let s = i % c.seeds.len();
-                Some((
-                    c.row(v.a, case.rig, s).ise_sum()?,
-                    c.row(v.b, case.rig, s).ise_sum()?,
-                ))
-            })
-            .collect();
-        if points.is_empty() {
-            continue;
-        }
-        let name = worst_name(v)
-            .replace("worst_", "compare_")
-            .replace(".toml", ".png");
-        let path = out.join(name);
-        let (sa, sb) = (&c.laws[v.a].spec, &c.laws[v.b].spec);
-        let title = format!("{sa} against {sb} over {} rigs", c.rigs.len());
-        ballplate_plot::plot_pair(&ballplate_plot::PairPlot {
-            title: &title,
-            a: sa,
-            b: sb,
-            points: &points,
-            out: &path,
-        })
-        .map_err(|e| match e {
-            ballplate_plot::PlotError::Input(m) => Failure::input(m),
-            ballplate_plot::PlotError::Write(m) => Failure::other(m),
-        })?;
-        files.push(path);
-    }
-    Ok(files)
+    ballplate_plot::plot_comparison(c, out).map_err(|e| match e {
+        ballplate_plot::PlotError::Input(m) => Failure::input(m),
+        ballplate_plot::PlotError::Write(m) => Failure::other(m),
+    })
 }
 
 /// `ballplate rigs`: the set the reports imply, written to `out`, the rule's table printed.

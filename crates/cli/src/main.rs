@@ -203,6 +203,14 @@ enum Command {
         /// Replace one scene key of every run (after the rig's plant, before the law's keys).
         #[arg(long = "set", value_name = "KEY=VALUE", value_parser = ballplate_lab::overrides::parse)]
         overrides: Vec<Override>,
+        /// Run only the runs whose index is I modulo N (one job of a batch array), into
+        /// OUT/compare_I_of_N.journal.jsonl; join the shards with `--merge`.
+        #[arg(long, value_name = "I/N", value_parser = ballplate_lab::sweep::parse_shard, conflicts_with = "merge")]
+        shard: Option<(usize, usize)>,
+        /// Run nothing: join the shards found in these folders (the same command's `--shard`
+        /// runs) into the whole comparison in OUT.
+        #[arg(long, value_name = "DIR", num_args = 1..)]
+        merge: Vec<PathBuf>,
         /// Print compare.json instead of the table.
         #[arg(long)]
         json: bool,
@@ -471,9 +479,16 @@ fn main() -> ExitCode {
             jobs,
             pil,
             overrides,
+            shard,
+            merge,
             json,
         } => {
             let elf = pil.then(ballplate_lab::pil::default_elf);
+            let part = match shard {
+                Some(s) => compare_cmd::Part::Shard(s),
+                None if !merge.is_empty() => compare_cmd::Part::Merge(&merge),
+                None => compare_cmd::Part::Whole,
+            };
             compare_cmd::run(
                 ballplate_lab::compare::CompareInput {
                     scene: &scene,
@@ -485,6 +500,7 @@ fn main() -> ExitCode {
                     pil: elf.as_deref(),
                     own_laws: &[],
                 },
+                part,
                 json,
             )
         }

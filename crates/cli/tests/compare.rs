@@ -1,11 +1,12 @@
 //! `ballplate rigs` and `ballplate compare` from the command line: a small set written from the
 //! committed reports, two laws over it on a short Figure 5 scene, the same files whatever the
 //! number of threads, the worst rig rerun by `ballplate run` bit for bit, and bad input as one
-//! line with exit 2.
+//! line with exit 2; shards run apart and merged, and a comparison killed (SIGKILL) and rerun,
+//! each give the files of one uninterrupted run.
 
 mod common;
 
-use common::{assert_bad_input, ballplate, scratch, stdout as ok};
+use common::{assert_bad_input, ballplate, kill_once_journaled, scratch, stdout as ok};
 use std::path::Path;
 
 const SCENE: &str = "scenes/paper/fig05_mpc3.toml";
@@ -167,4 +168,137 @@ fn bad_input_is_one_line_and_exit_2() {
         &ballplate(&["rigs", "scenes/paper/fig05_mpc3.toml", "--out", out]),
         &["fig05_mpc3.toml", "calibration report"],
     );
+}
+
+/// The comparison's arguments over `set` into `out`, as one list.
+fn compare_args<'a>(
+    set: &'a str,
+    out: &'a str,
+    duration: &'a str,
+    laws: &[&'a str],
+) -> Vec<&'a str> {
+    let mut args = vec![
+        "compare", SCENE, "--rigs", set, "--set", duration, "--out", out,
+    ];
+    for l in laws {
+        args.extend(["--law", *l]);
+    }
+    args
+}
+
+/// The files of a finished comparison in `dir`, the folder's name taken out.
+fn outputs(dir: &Path) -> Vec<String> {
+    let name = format!("/{}/", dir.file_name().unwrap().to_str().unwrap());
+    ["compare.json", "runs.csv", "worst_law0_vs_law1.toml"]
+        .iter()
+        .map(|f| {
+            std::fs::read_to_string(dir.join(f))
+                .unwrap()
+                .replace(&name, "/")
+        })
+        .collect()
+}
+
+#[test]
+fn shards_run_as_separate_processes_merge_into_the_whole_comparison() {
+    let dir = scratch("compare-shards");
+    let set = small_set(&dir);
+    let laws = ["mpc3", "pd"];
+    let path = |n: &str| dir.join(n).to_string_lossy().into_owned();
+    let whole = path("whole");
+    ok(&compare_args(&set, &whole, "duration_s=6", &laws));
+    let shards: Vec<String> = (0..3).map(|i| path(&format!("task{i}"))).collect();
+    for (i, out) in shards.iter().enumerate() {
+        let shard = format!("{i}/3");
+        let mut args = compare_args(&set, out, "duration_s=6", &laws);
+        args.extend(["--shard", &shard]);
+        let printed = ok(&args);
+        assert!(printed.contains(&format!("shard {i}/3: ")), "{printed}");
+        assert!(!Path::new(out).join("compare.json").exists());
+    }
+    let merged = path("merged");
+    let merge = |dirs: &[&String]| {
+        let mut args = compare_args(&set, &merged, "duration_s=6", &laws);
+        args.push("--merge");
+        args.extend(dirs.iter().map(|d| d.as_str()));
+        args.iter()
+            .map(ToString::to_string)
+            .collect::<Vec<String>>()
+    };
+    let run = |args: Vec<String>| {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        ballplate(&args)
+    };
+    let s = &shards;
+    assert_bad_input(&run(merge(&[&s[0], &s[2]])), &["shard 1/3 is missing"]);
+    let mut twice = std::fs::read_dir(&s[1])
+        .unwrap()
+        .flatten()
+        .map(|e| e.path());
+    let journal = twice
+        .find(|p| p.to_string_lossy().ends_with(".journal.jsonl"))
+        .unwrap();
+    std::fs::copy(
+        &journal,
+        Path::new(&s[2]).join(journal.file_name().unwrap()),
+    )
+    .unwrap();
+    assert_bad_input(
+        &run(merge(&[&s[0], &s[1], &s[2]])),
+        &["shard 1/3 is given twice"],
+    );
+    std::fs::remove_file(Path::new(&s[2]).join(journal.file_name().unwrap())).unwrap();
+    // The shards of another comparison (other `--set` keys) are not mixed in.
+    let mut other = compare_args(&set, &merged, "duration_s=5", &laws);
+    other.extend(["--merge", &s[0], &s[1], &s[2]]);
+    assert_bad_input(
+        &ballplate(&other),
+        &["compare_0_of_3.journal.jsonl", "another sweep"],
+    );
+    assert!(!Path::new(&merged).join("compare.json").exists());
+
+    let out = run(merge(&[&s[0], &s[1], &s[2]]));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(outputs(Path::new(&merged)), outputs(Path::new(&whole)));
+}
+
+#[test]
+fn a_comparison_killed_and_rerun_writes_the_files_of_an_uninterrupted_one() {
+    let dir = scratch("compare-kill");
+    let set = small_set(&dir);
+    let laws = ["mpc3", "pd", "lqr2"];
+    let path = |n: &str| dir.join(n).to_string_lossy().into_owned();
+    let (whole, out) = (path("whole"), path("out"));
+    ok(&compare_args(&set, &whole, "duration_s=20", &laws));
+
+    let journal = Path::new(&out).join("compare.journal.jsonl");
+    let mut args = compare_args(&set, &out, "duration_s=20", &laws);
+    args.extend(["--jobs", "1"]);
+    let kept = kill_once_journaled(&args, &journal, 2);
+    assert!((2..12).contains(&kept), "{kept} journal lines");
+    assert!(!Path::new(&out).join("compare.json").exists());
+
+    // A line cut short, as a kill during its write leaves it, costs that run only.
+    let mut text = std::fs::read_to_string(&journal).unwrap();
+    let cut = text.lines().last().unwrap()[..40].to_string();
+    text.push_str(&cut);
+    std::fs::write(&journal, text).unwrap();
+    let rerun = ballplate(&args);
+    assert!(
+        rerun.status.success(),
+        "{}",
+        String::from_utf8_lossy(&rerun.stderr)
+    );
+    let err = String::from_utf8_lossy(&rerun.stderr);
+    assert!(
+        err.contains(&format!("resuming: {kept} of 12 runs already done")),
+        "{err}"
+    );
+    assert!(err.contains("1 incomplete line(s) dropped"), "{err}");
+    assert!(!journal.exists());
+    assert_eq!(outputs(Path::new(&out)), outputs(Path::new(&whole)));
 }

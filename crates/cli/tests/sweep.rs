@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{Scratch, assert_bad_input, ballplate, scratch};
+use common::{Scratch, assert_bad_input, ballplate, kill_once_journaled, scratch};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -196,26 +196,15 @@ fn a_sweep_killed_half_way_and_rerun_writes_the_uninterrupted_table() {
 
     let out = dir.join("out");
     let journal = out.join("sweep.journal.jsonl");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_ballplate"))
-        .args(["sweep", s_str, "--jobs", "1", "--out"])
-        .arg(&out)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let lines = |p: &Path| std::fs::read_to_string(p).map_or(0, |t| t.lines().count());
-    let started = Instant::now();
-    while lines(&journal) < 3 {
-        assert!(
-            child.try_wait().unwrap().is_none(),
-            "the sweep ended before it could be killed"
-        );
-        assert!(started.elapsed() < Duration::from_secs(120));
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    child.kill().unwrap();
-    child.wait().unwrap();
-    let kept = lines(&journal);
+    let args = [
+        "sweep",
+        s_str,
+        "--jobs",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let kept = kill_once_journaled(&args, &journal, 3);
     assert!((3..16).contains(&kept), "{kept} journal lines");
     assert!(!out.join("sweep.csv").exists());
 

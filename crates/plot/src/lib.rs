@@ -9,12 +9,13 @@
 //! - [`plot_series`]: scalar series against time, one panel each (the high-rate series of a
 //!   recording, read by the caller).
 //! - [`plot_pair`]: two laws over a rig set (`ballplate compare`), one law's ISE against the
-//!   other's per rig, the diagonal drawn.
+//!   other's per rig, the diagonal drawn; [`plot_comparison`] draws every pair of a comparison.
 //!
 //! Text is drawn with the DejaVu Sans font compiled into this crate (`fonts/`, Bitstream Vera
 //! licence), so plots come out the same on a machine without system fonts. No other crate of
 //! the twin depends on this one.
 
+mod compare_plot;
 mod font;
 mod output;
 mod pair_plot;
@@ -23,6 +24,7 @@ mod series_plot;
 mod sweep_plot;
 mod table;
 
+pub use compare_plot::plot_comparison;
 pub use pair_plot::{PairPlot, plot_pair};
 pub use run_plot::plot_runs;
 pub use series_plot::{Series, plot_series};

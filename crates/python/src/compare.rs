@@ -46,7 +46,8 @@ fn run_callable(
 /// `compare(scene, laws, *, rigs, out, jobs, set, own)`: the laws (names: presets with
 /// options, policy files, or keys of `own`, a dict of name → callable) compared on `scene`
 /// over the rig set `rigs` into `out`, as `ballplate compare` does (journal and resume
-/// included). Returns {"json": `compare.json`'s object, "table": the printed table, "files"}.
+/// included). Returns {"json": `compare.json`'s object, "table": the printed table, "files",
+/// "plots": each pair's picture, as the command draws it}.
 /// Bad input raises `ValueError`; the first exception a callable raised is raised.
 #[pyfunction]
 #[pyo3(signature = (scene, laws, *, rigs=PathBuf::from("scenes/rigs/plausible.toml"), out=PathBuf::from("out/compare"), jobs=None, set=None, own=None))]
@@ -120,6 +121,11 @@ pub fn compare<'py>(
     d.set_item("json", py.import("json")?.call_method1("loads", (text,))?)?;
     d.set_item("table", report::table(&c))?;
     d.set_item("files", c.files.clone())?;
+    let plots = ballplate_plot::plot_comparison(&c, &out).map_err(|e| match e {
+        ballplate_plot::PlotError::Input(m) => pyo3::exceptions::PyValueError::new_err(m),
+        ballplate_plot::PlotError::Write(m) => pyo3::exceptions::PyOSError::new_err(m),
+    })?;
+    d.set_item("plots", plots)?;
     d.set_item("notices", notices.into_inner().unwrap_or_default())?;
     Ok(d)
 }

@@ -1,7 +1,7 @@
 """ballplate.compare from Python, a Python callable among the laws: a law against itself under
 another name has no winner, a callable's rows are the runs ballplate.run makes of it on the
 rig's plant (the worst rig's plant file reruns its row), a law against a softer copy wins
-exactly where its runs are better, and bad laws are refused before anything runs."""
+exactly where its runs are better (each pair drawn), and bad laws are refused before anything runs."""
 
 import pytest
 
@@ -51,6 +51,13 @@ def test_a_law_beats_its_softer_copy_exactly_where_its_runs_are_better(tmp_path)
         key = (case["rig"], case["seed"])
         assert case["a_beats"] == bool(ours[key] < soft[key]), case
     assert "mpc3" in c.table
+    # One picture per pair, as the command line draws them, each a whole PNG.
+    names = sorted(p.rsplit("/", 1)[-1] for p in c.plots)
+    assert names == ["compare_law0_vs_law1.png", "compare_law0_vs_law2.png",
+                     "compare_law1_vs_law2.png"], names
+    for p in c.plots:
+        data = open(p, "rb").read()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and data[-8:-4] == b"IEND", p
 
 
 @pytest.mark.parametrize("laws, error", [

@@ -1,7 +1,7 @@
 //! Helpers shared by the command-line tests.
 #![allow(dead_code)]
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 pub fn ballplate(args: &[&str]) -> Output {
@@ -71,4 +71,35 @@ pub fn with_default_signals(command: &mut std::process::Command) -> &mut std::pr
             Ok(())
         })
     }
+}
+
+/// The number of lines in `path` (0 when it is not there).
+pub fn lines(path: &Path) -> usize {
+    std::fs::read_to_string(path).map_or(0, |t| t.lines().count())
+}
+
+/// Starts `ballplate ARGS` in the repository and kills it (SIGKILL: nothing runs on the way
+/// out) once its journal holds `at_least` lines; returns how many it holds then.
+pub fn kill_once_journaled(args: &[&str], journal: &Path, at_least: usize) -> usize {
+    use std::process::Stdio;
+    use std::time::{Duration, Instant};
+    let mut child = Command::new(env!("CARGO_BIN_EXE_ballplate"))
+        .args(args)
+        .current_dir(repo())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let started = Instant::now();
+    while lines(journal) < at_least {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "{args:?} ended before it could be killed"
+        );
+        assert!(started.elapsed() < Duration::from_secs(120));
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    lines(journal)
 }

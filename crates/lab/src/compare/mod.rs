@@ -13,6 +13,7 @@ pub mod report;
 pub mod rig_set;
 pub mod row;
 pub mod run;
+pub mod shard;
 pub mod stats;
 pub mod summary;
 pub mod verdict;
@@ -21,4 +22,6 @@ pub mod write;
 pub use law::{Law, OwnLaw, parse_law};
 pub use make_rigs::{MakeRigs, Selection, make_rigs};
 pub use rig_set::{Rig, RigSet};
-pub use run::{CompareInput, CompareOptions, Comparison, compare};
+pub use run::{
+    CompareInput, CompareOptions, Comparison, ShardDone, compare, compare_merged, compare_shard,
+};

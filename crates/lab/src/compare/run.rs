@@ -2,6 +2,8 @@
 //! journal (`crate::sweep::journal`), so a comparison stopped by Ctrl-C, a kill or a time limit
 //! runs only what is left when run again into the same folder; once every run is there the
 //! verdicts are computed and the outputs written, each atomically, and the journal removed.
+//! A comparison too big for one machine runs as shards (`compare_shard`, one job of a Slurm
+//! array each) joined by `compare_merged` into the same outputs.
 
 use super::case::{Place, cases, index};
 use super::law::{Law, OwnLaw, parse_law};
@@ -148,34 +150,65 @@ fn prepare(o: &CompareInput<'_>) -> Result<Prepared, LabError> {
     })
 }
 
-/// Compares the laws on the scene over the rig set into `o.out`. Errors: bad input (scene,
-/// laws, rig set, output folder, another comparison's journal), or
-/// [`LabError::interrupted`] when a stop cut it short (the journal keeps what finished).
-pub fn compare(o: &CompareOptions<'_>) -> Result<Comparison, LabError> {
+/// The journal's name for the comparison's part: `compare` whole, `compare_I_of_N` a shard.
+fn stem(shard: (usize, usize)) -> String {
+    match shard.1 {
+        1 => "compare".to_string(),
+        n => format!("compare_{}_of_{n}", shard.0),
+    }
+}
+
+/// Everything a comparison knows before it runs: what it runs and its hash, the comparison's
+/// name in journals and shard files.
+struct Planned {
+    prepared: Prepared,
+    hash: String,
+}
+
+fn plan(input: &CompareInput<'_>) -> Result<Planned, LabError> {
+    let prepared = prepare(input)?;
+    crate::files::ready_dir(input.out)?;
+    // A PIL comparison is its own: its journal is not a host comparison's.
+    let backend = if input.pil.is_some() { " pil" } else { "" };
+    let hash = sweep_hash(
+        &prepared.points,
+        &format!("ballplate compare 1{backend}\n{HEADER}"),
+    )?;
+    Ok(Planned { prepared, hash })
+}
+
+/// Runs the points of `shard` not yet in its journal, appending each as it finishes. Returns
+/// the journal and the part's rows by index (`None` outside the part); errors with
+/// [`LabError::interrupted`] when a stop cut it short.
+fn run_part(
+    o: &CompareOptions<'_>,
+    planned: &Planned,
+    shard: (usize, usize),
+) -> Result<(Journal, Vec<Option<Row>>), LabError> {
     let Prepared {
         laws,
         set,
         rigs,
         points,
-    } = prepare(&o.input)?;
+        ..
+    } = &planned.prepared;
     let input = &o.input;
-    crate::files::ready_dir(input.out)?;
-    // A PIL comparison is its own: its journal is not a host comparison's.
-    let backend = if input.pil.is_some() { " pil" } else { "" };
-    let hash = sweep_hash(&points, &format!("ballplate compare 1{backend}\n{HEADER}"))?;
-    let journal_path = input.out.join("compare.journal.jsonl");
-    let wanted: BTreeSet<usize> = points.iter().map(|p| p.index).collect();
-    let (journal, done) = Journal::resume(&journal_path, &hash, &o.build, &wanted, o.notice)?;
+    let journal_path = input.out.join(format!("{}.journal.jsonl", stem(shard)));
+    let wanted: BTreeSet<usize> = points
+        .iter()
+        .map(|p| p.index)
+        .filter(|i| i % shard.1 == shard.0)
+        .collect();
+    let (journal, done) =
+        Journal::resume(&journal_path, &planned.hash, &o.build, &wanted, o.notice)?;
     let mut rows: Vec<Option<Row>> = vec![None; points.len()];
     for (i, e) in &done {
-        rows[*i] = Some(Row::from_journal(&e.json).ok_or_else(|| {
-            LabError::input(format!(
-                "{}: run {i}: not a comparison's run: remove the journal",
-                journal_path.display()
-            ))
-        })?);
+        rows[*i] = Some(journal_row(&journal_path, *i, e)?);
     }
-    let pending: Vec<&SweepPoint> = points.iter().filter(|p| rows[p.index].is_none()).collect();
+    let pending: Vec<&SweepPoint> = points
+        .iter()
+        .filter(|p| wanted.contains(&p.index) && rows[p.index].is_none())
+        .collect();
     let seeds = set.seeds.len();
     let place = |i: usize| {
         let law = i % laws.len();
@@ -242,18 +275,92 @@ pub fn compare(o: &CompareOptions<'_>) -> Result<Comparison, LabError> {
         let kept = rows.iter().filter(|r| r.is_some()).count();
         return Err(LabError::interrupted(format!(
             "kept {kept} of {} runs in {} ({cut} cut short, {not_started} not started); rerun the same command to finish",
-            points.len(),
+            wanted.len(),
             journal_path.display()
         )));
     }
-    let rows: Vec<Row> = rows.into_iter().flatten().collect();
+    Ok((journal, rows))
+}
+
+fn journal_row(path: &Path, i: usize, e: &Entry) -> Result<Row, LabError> {
+    Row::from_journal(&e.json).ok_or_else(|| {
+        LabError::input(format!(
+            "{}: run {i}: not a comparison's run: remove it",
+            path.display()
+        ))
+    })
+}
+
+/// Compares the laws on the scene over the rig set into `o.out`. Errors: bad input (scene,
+/// laws, rig set, output folder, another comparison's journal), or
+/// [`LabError::interrupted`] when a stop cut it short (the journal keeps what finished).
+pub fn compare(o: &CompareOptions<'_>) -> Result<Comparison, LabError> {
+    let planned = plan(&o.input)?;
+    let (journal, rows) = run_part(o, &planned, (0, 1))?;
+    let c = finish(
+        &o.input,
+        planned.prepared,
+        rows.into_iter().flatten().collect(),
+    )?;
+    journal.remove()?;
+    Ok(c)
+}
+
+/// One shard of a comparison done: its runs kept in its journal for [`compare_merged`].
+#[derive(Clone, Debug)]
+pub struct ShardDone {
+    /// `OUT/compare_I_of_N.journal.jsonl`, every run of the shard in it.
+    pub file: PathBuf,
+    /// Runs in the shard.
+    pub runs: usize,
+    /// Runs in the whole comparison.
+    pub total: usize,
+}
+
+/// Runs shard `shard` = (I, N) of the comparison, the runs whose index is I modulo N, into
+/// `o.out`: journaled and resumed as a whole comparison is, the journal
+/// (`compare_I_of_N.journal.jsonl`) kept once complete for [`compare_merged`]. No verdict:
+/// that needs every run.
+pub fn compare_shard(o: &CompareOptions<'_>, shard: (usize, usize)) -> Result<ShardDone, LabError> {
+    if shard.1 < 2 || shard.0 >= shard.1 {
+        return Err(LabError::input(format!(
+            "shard {}/{}: need 0 ≤ I < N and N ≥ 2",
+            shard.0, shard.1
+        )));
+    }
+    let planned = plan(&o.input)?;
+    let (_journal, rows) = run_part(o, &planned, shard)?;
+    Ok(ShardDone {
+        file: o.input.out.join(format!("{}.journal.jsonl", stem(shard))),
+        runs: rows.iter().filter(|r| r.is_some()).count(),
+        total: rows.len(),
+    })
+}
+
+/// Joins the shards of this comparison found in `dirs` (the journals
+/// `compare_I_of_N.journal.jsonl` [`compare_shard`] keeps) and writes the whole comparison into `o.out`, byte for byte
+/// what [`compare`] writes; runs nothing. Refused: a shard of another comparison or build,
+/// shards of different counts, a shard missing or given twice, a shard missing runs.
+pub fn compare_merged(o: &CompareOptions<'_>, dirs: &[PathBuf]) -> Result<Comparison, LabError> {
+    let planned = plan(&o.input)?;
+    let total = planned.prepared.points.len();
+    let entries = super::shard::read_shards(dirs, &planned.hash, &o.build, total)?;
+    let rows = entries
+        .iter()
+        .map(|(path, i, e)| journal_row(path, *i, e))
+        .collect::<Result<Vec<Row>, _>>()?;
+    finish(&o.input, planned.prepared, rows)
+}
+
+/// The comparison of every run, in index order: judged and written.
+fn finish(input: &CompareInput<'_>, p: Prepared, rows: Vec<Row>) -> Result<Comparison, LabError> {
     let mut c = Comparison {
         scene: input.scene.to_path_buf(),
         rig_set: input.rigs.to_path_buf(),
         backend: if input.pil.is_some() { "pil" } else { "sil" },
-        laws,
-        rigs,
-        seeds: set.seeds,
+        laws: p.laws,
+        rigs: p.rigs,
+        seeds: p.set.seeds,
         sets: input.sets.to_vec(),
         rows,
         summaries: Vec::new(),
@@ -262,7 +369,6 @@ pub fn compare(o: &CompareOptions<'_>) -> Result<Comparison, LabError> {
     };
     judge(&mut c);
     c.files = write::outputs(&c, input.out)?;
-    journal.remove()?;
     Ok(c)
 }
 

@@ -296,6 +296,9 @@ class Comparison:
         self.table: str = d["table"]
         #: The files written: ``compare.json``, ``runs.csv``, the worst rigs' plant files.
         self.files: list[str] = [str(f) for f in d["files"]]
+        #: Each pair's picture (``compare_A_vs_B.png``): A's ISE against B's per rig, the
+        #: diagonal drawn, as ``ballplate compare`` draws it.
+        self.plots: list[str] = [str(f) for f in d["plots"]]
         #: Lines worth telling (a resume, a run that failed).
         self.notices: list[str] = d["notices"]
 
@@ -319,8 +322,9 @@ class Comparison:
 def compare(scene, laws, *, rigs="scenes/rigs/plausible.toml", out="out/compare", jobs=None,
             set=None) -> Comparison:
     """Compares two or more laws on ``scene`` over the plausible-rig set ``rigs``, as
-    ``ballplate compare SCENE --law … --rigs RIGS --out OUT`` does (journal and resume
-    included; the plots are the command line's).
+    ``ballplate compare SCENE --law … --rigs RIGS --out OUT`` does: journal and resume, the
+    verdicts, ``compare.json``, ``runs.csv``, the worst rigs' plant files and each pair's
+    picture (``.plots``).
 
     A law is a name as ``--law`` takes it (``"mpc3"``, ``"mpc3:solver=qp"``, a policy file), a
     Python callable ``law(x, setpoint, u_prev) -> [phi, theta]`` as ``ballplate.run(scene,
