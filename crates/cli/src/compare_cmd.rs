@@ -59,15 +59,12 @@ pub fn run(input: CompareInput<'_>, part: Part<'_>, json: bool) -> Result<(), Fa
         print!("{text}");
     } else {
         print!("{}", report::table(&c));
+        let worst = c.files.len().saturating_sub(2);
         println!(
-            "\n{} runs; written: {}",
+            "\n{} runs; written to {}: compare.json, runs.csv, {worst} worst rigs' plant files (worst_lawA_vs_lawB.toml), {} pictures (compare_lawA_vs_lawB.png)",
             c.rows.len(),
-            c.files
-                .iter()
-                .chain(&plots)
-                .map(|f| f.display().to_string())
-                .collect::<Vec<_>>()
-                .join(", ")
+            input.out.display(),
+            plots.len()
         );
     }
     Ok(())
@@ -88,8 +85,9 @@ pub fn rigs(o: &MakeRigs, out: &Path) -> Result<(), Failure> {
     let reports: Vec<String> = o.reports.iter().map(|p| p.display().to_string()).collect();
     let seeds: Vec<String> = o.seeds.iter().map(ToString::to_string).collect();
     let command = format!(
-        "ballplate rigs {} --draws {} --seeds {} --seed {} --out {}",
+        "ballplate rigs {} --rule {} --draws {} --seeds {} --seed {} --out {}",
         reports.join(" "),
+        o.rule.name(),
         o.draws,
         seeds.join(","),
         o.seed,

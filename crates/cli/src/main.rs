@@ -216,8 +216,8 @@ enum Command {
         json: bool,
     },
     /// Write the plausible-rig set a model selection implies, from its calibration reports
-    /// (weights from the held-out Brier score, none for a model breaking a claim another
-    /// holds, Latin-hypercube draws in the 90 % intervals).
+    /// (weights from the held-out Brier score, none for a model the paper's claims rule out,
+    /// Latin-hypercube draws in the 90 % intervals).
     Rigs {
         /// Calibration reports (`*_report.json`) fitted with Table 4 held out.
         #[arg(required = true, value_name = "REPORT")]
@@ -234,6 +234,11 @@ enum Command {
         /// Seed of the Latin hypercube.
         #[arg(long, default_value_t = 0)]
         seed: u64,
+        /// Which of the paper's claims rule a model out: `ledger`, the whole ledger judged on
+        /// each fitted plant (none for a model another holds every claim of and more), or
+        /// `tables`, the reports' nine table claims (none for breaking one another holds).
+        #[arg(long, default_value = "ledger", value_parser = ballplate_lab::compare::Rule::parse)]
+        rule: ballplate_lab::compare::Rule,
     },
     /// Decode the rig's telemetry (a captured byte file or a serial device such as
     /// /dev/ttyUSB0) into a run CSV.
@@ -510,8 +515,10 @@ fn main() -> ExitCode {
             draws,
             seeds,
             seed,
+            rule,
         } => compare_cmd::rigs(
             &ballplate_lab::compare::MakeRigs {
+                rule,
                 reports,
                 draws,
                 seeds,

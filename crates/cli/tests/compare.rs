@@ -19,6 +19,8 @@ fn small_set(dir: &Path) -> String {
         "scenes/calibrated/paper_table3_slow_noise_report.json",
         "scenes/calibrated/paper_table3_combined_report.json",
         "scenes/calibrated/paper_table3_report.json",
+        "--rule",
+        "tables",
         "--draws",
         "2",
         "--seeds",
@@ -167,6 +169,17 @@ fn bad_input_is_one_line_and_exit_2() {
     assert_bad_input(
         &ballplate(&["rigs", "scenes/paper/fig05_mpc3.toml", "--out", out]),
         &["fig05_mpc3.toml", "calibration report"],
+    );
+    assert_bad_input(
+        &ballplate(&[
+            "rigs",
+            "scenes/calibrated/paper_table3_report.json",
+            "--rule",
+            "nope",
+            "--out",
+            out,
+        ]),
+        &["--rule", "nope", "ledger or tables"],
     );
 }
 

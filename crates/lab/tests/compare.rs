@@ -4,7 +4,7 @@
 //! lower ISE, and the worst rig's plant file reruns its row bit for bit.
 
 use ballplate_lab::compare::{
-    CompareInput, CompareOptions, Comparison, MakeRigs, compare, make_rigs,
+    CompareInput, CompareOptions, Comparison, MakeRigs, Rule, compare, make_rigs,
 };
 use ballplate_lab::overrides::{self, Override, load_plant_file};
 use ballplate_lab::scratch::Scratch;
@@ -25,6 +25,7 @@ fn small_set(dir: &Path) -> PathBuf {
         .map(|m| repo(&format!("scenes/calibrated/paper_table3_{m}_report.json")));
     let selection = make_rigs(
         &MakeRigs {
+            rule: Rule::Tables,
             reports: reports.to_vec(),
             draws: 2,
             seeds: vec![0, 1],
@@ -224,6 +225,50 @@ fn bad_laws_and_sets_are_bad_input_in_one_line() {
         &["far.toml", "plant.ball.rolling_resistance", "outside"],
     );
     assert!(!out.join("compare.json").exists());
+}
+
+#[test]
+fn the_ledger_rule_gives_none_to_a_dominated_model_and_keeps_the_others_draws() {
+    let dir = Scratch::new("ballplate-compare-ledger-rule");
+    let reports = ["slow_noise", "combined"]
+        .map(|m| repo(&format!("scenes/calibrated/paper_table3_{m}_report.json")))
+        .to_vec();
+    let make = |rule| {
+        make_rigs(
+            &MakeRigs {
+                rule,
+                reports: reports.clone(),
+                draws: 2,
+                seeds: vec![0],
+                seed: 3,
+            },
+            &dir,
+        )
+        .unwrap()
+    };
+    let (ledger, tables) = (make(Rule::Ledger), make(Rule::Tables));
+    // On the table claims the two tie (5 of 9 each); on the ledger, judged on each fitted
+    // plant, the combined model holds a strict subset of what the slow-noise model holds.
+    assert_eq!(tables.set.models.len(), 2);
+    assert_eq!(ledger.set.models.len(), 1);
+    let kept = &ledger.set.models[0];
+    assert_eq!(kept.name, "paper_table3_slow_noise");
+    assert_eq!((kept.weight, ledger.scores[1].weight), (1.0, 0.0));
+    let reason = ledger.scores[1].reason.as_deref().unwrap();
+    assert!(
+        reason.starts_with("dominated by paper_table3_slow_noise"),
+        "{reason}"
+    );
+    assert_eq!(ledger.scores[0].claims_of, 24);
+    assert!(ledger.scores[0].claims_held > ledger.scores[1].claims_held);
+    // The rule changes weights only: the kept model's draws are its draws under the other.
+    assert_eq!(kept.draws, tables.set.models[0].draws);
+    // Its plant is the lab it was fitted on: what its calibration held fixed
+    // (`before_slow_noise.toml`: the breakaway ratio 2.0), under the fitted keys (its own slow
+    // noise, not that file's 0).
+    let value = |k: &str| kept.plant[k].as_float().unwrap();
+    assert_eq!(value("plant.ball.breakaway_ratio"), 2.0);
+    assert!(value("plant.panel.slow_noise_counts") > 10.0);
 }
 
 #[test]

@@ -6,9 +6,14 @@
 //!   (`bench/model_selection.py`): the mean squared gap between the share of the model's
 //!   plausible plants that settle and the paper's flag. A model that predicts the held-out
 //!   flags no better than a coin (B ≥ 0.25) says nothing about the rig and gets none.
-//! - **The ledger: a model whose fit breaks a claim of the paper's tables that another model
-//!   of the selection holds gets none** (the report's `claims`): the claim is not beyond the
-//!   twin, so the model's plant is what breaks it.
+//! - **The ledger: a model the paper's words rule out gets none.** Two rules ([`Rule`]):
+//!   - [`Rule::Ledger`] (the default): every claim of the paper's ledger (`crate::ledger`, 24
+//!     statements about behaviour) judged on the model's fitted plant, a replay of it; a model
+//!     gets none when another model of the selection holds every claim it holds and more (it
+//!     is dominated). "None for breaking any claim" would leave no model: every fitted plant
+//!     breaks a claim another holds, so only dominance separates them;
+//!   - [`Rule::Tables`]: none for a model whose fit breaks one of the nine table claims (the
+//!     report's `claims`) that another model holds.
 //! - **Draws: a seeded Latin hypercube inside the 90 % interval of every fitted key** (the
 //!   report's `intervals`), the same number per model; each draw has its model's weight over
 //!   the draws.
@@ -24,9 +29,39 @@ use std::path::{Component, Path, PathBuf};
 /// The Brier score of a coin that says "settles" half the time.
 pub const COIN_BRIER: f64 = 0.25;
 
+/// Which of the paper's claims rule a model out.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Rule {
+    /// The whole ledger on each fitted plant: none for a model another dominates.
+    Ledger,
+    /// The nine table claims of each report: none for breaking one another model holds.
+    Tables,
+}
+
+impl Rule {
+    /// `ledger` or `tables`, as `ballplate rigs --rule` takes it.
+    pub fn parse(s: &str) -> Result<Rule, String> {
+        match s {
+            "ledger" => Ok(Rule::Ledger),
+            "tables" => Ok(Rule::Tables),
+            _ => Err(format!("rule `{s}`: expected ledger or tables")),
+        }
+    }
+
+    /// The rule's name in files and commands.
+    pub fn name(self) -> &'static str {
+        match self {
+            Rule::Ledger => "ledger",
+            Rule::Tables => "tables",
+        }
+    }
+}
+
 /// How to draw the set.
 #[derive(Clone, Debug)]
 pub struct MakeRigs {
+    /// Which claims rule a model out.
+    pub rule: Rule,
     /// The selection's calibration reports.
     pub reports: Vec<PathBuf>,
     /// Draws per model.
@@ -46,9 +81,9 @@ pub struct ModelScore {
     pub brier: f64,
     /// How many flags that score is over.
     pub flags: usize,
-    /// Table claims the fit holds, of `claims_of`.
+    /// Claims the fit holds (the rule's: the ledger's or the tables'), of `claims_of`.
     pub claims_held: usize,
-    /// Table claims judged.
+    /// Claims judged.
     pub claims_of: usize,
     /// Its normalised weight (0: not plausible, `reason` says why).
     pub weight: f64,
@@ -81,6 +116,8 @@ pub struct Selection {
     pub set: RigSet,
     /// Every report's scores, in the order given.
     pub scores: Vec<ModelScore>,
+    /// The rule that weighed them.
+    pub rule: Rule,
 }
 
 struct Report {
@@ -140,10 +177,16 @@ fn read_report(path: &Path) -> Result<Report, LabError> {
     let plant_text = r["plant_toml"]
         .as_str()
         .ok_or_else(|| err("key plant_toml: expected the fitted plant file's text".into()))?;
-    let plant = overrides::plant_overrides(plant_text, path)?
+    // The model's plant: what its calibration held fixed, then the fitted keys, as the fit ran.
+    let mut plant: BTreeMap<String, toml::Value> = fixed_plant(&r, path)?
         .into_iter()
         .map(|o| (o.key, o.value))
         .collect();
+    plant.extend(
+        overrides::plant_overrides(plant_text, path)?
+            .into_iter()
+            .map(|o| (o.key, o.value)),
+    );
     let intervals = serde_json::from_value(r["intervals"].clone())
         .map_err(|e| err(format!("key intervals: expected {{key: [lo, hi]}} ({e})")))?;
     let stem = path
@@ -159,6 +202,77 @@ fn read_report(path: &Path) -> Result<Report, LabError> {
         plant,
         intervals,
     })
+}
+
+/// The keys the report's calibration file held fixed (its `plant = FILE`, applied under the
+/// fitted keys), so that a model fitted on another lab than the paper scenes carry today runs
+/// on the lab it was fitted on. The file's path is as `ballplate calibrate` was given it: found
+/// from the working folder or from a folder above the report.
+fn fixed_plant(r: &serde_json::Value, report: &Path) -> Result<Vec<overrides::Override>, LabError> {
+    let err = |m: String| LabError::input(format!("{}: {m}", report.display()));
+    let Some(name) = r["calibration"].as_str() else {
+        return Err(err(
+            "key calibration: expected the calibration file's path".into()
+        ));
+    };
+    let found = std::iter::once(PathBuf::from(name))
+        .chain(report.ancestors().skip(1).map(|d| d.join(name)))
+        .find(|p| p.is_file())
+        .ok_or_else(|| {
+            err(format!(
+                "key calibration: {name} is not found (its plant = FILE is the lab the model was fitted on)"
+            ))
+        })?;
+    let text = std::fs::read_to_string(&found)
+        .map_err(|e| err(format!("{}: cannot read it: {e}", found.display())))?;
+    let table: toml::Table = toml::from_str(&text)
+        .map_err(|e| err(format!("{}: not a calibration file: {e}", found.display())))?;
+    match table.get("plant") {
+        None => Ok(Vec::new()),
+        Some(toml::Value::String(file)) => {
+            let dir = found.parent().unwrap_or(Path::new("."));
+            overrides::load_plant_file(&dir.join(file)).map_err(|e| err(e.0))
+        }
+        Some(_) => Err(err(format!(
+            "{}: key plant: expected a plant file's path",
+            found.display()
+        ))),
+    }
+}
+
+/// The ledger's claims that hold on the report's fitted plant (a replay of the paper with its
+/// keys), and how many were judged.
+fn ledger_held(r: &Report) -> Result<(BTreeSet<String>, usize), LabError> {
+    let keys: Vec<overrides::Override> = r
+        .plant
+        .iter()
+        .map(|(key, value)| overrides::Override {
+            key: key.clone(),
+            value: value.clone(),
+        })
+        .collect();
+    let replay = crate::replay::replay(&crate::replay::ReplayOptions {
+        scenes: None,
+        overrides: &keys,
+        jobs: None,
+        out: None,
+        stop: None,
+        on_run: &|_| Ok(()),
+        progress: &|_, _| {},
+    })
+    .map_err(|e| {
+        LabError::input(format!(
+            "{}: the ledger on its plant: {e}",
+            r.path.display()
+        ))
+    })?;
+    let held = replay
+        .ledger
+        .iter()
+        .filter(|e| e.holds)
+        .map(|e| format!("{}: {}", e.controller, e.claim))
+        .collect();
+    Ok((held, replay.ledger.len()))
 }
 
 /// `path` relative to the folder `from` (both taken from the working directory).
@@ -191,11 +305,16 @@ pub fn make_rigs(o: &MakeRigs, set_dir: &Path) -> Result<Selection, LabError> {
     if o.seeds.is_empty() {
         return Err(LabError::input("--seeds must hold at least one seed"));
     }
-    let reports = o
+    let mut reports = o
         .reports
         .iter()
         .map(|p| read_report(p))
         .collect::<Result<Vec<_>, _>>()?;
+    if o.rule == Rule::Ledger {
+        for r in &mut reports {
+            (r.claims, r.claims_of) = ledger_held(r)?;
+        }
+    }
     let held_by_some: BTreeSet<&String> = reports.iter().flat_map(|r| &r.claims).collect();
     let mut scores = Vec::new();
     let mut models = Vec::new();
@@ -204,9 +323,26 @@ pub fn make_rigs(o: &MakeRigs, set_dir: &Path) -> Result<Selection, LabError> {
             .iter()
             .filter(|c| !r.claims.contains(**c))
             .collect();
+        // Ledger: dominated by a model holding all this one holds and more.
+        let dominated_by = reports
+            .iter()
+            .find(|other| other.claims.len() > r.claims.len() && r.claims.is_subset(&other.claims));
         let skill = (1.0 - r.brier / COIN_BRIER).max(0.0);
-        let reason = if let Some(c) = broken.first() {
-            Some(format!("breaks a claim another model holds ({c})"))
+        let ruled_out = match o.rule {
+            Rule::Tables => broken
+                .first()
+                .map(|c| format!("breaks a claim another model holds ({c})")),
+            Rule::Ledger => dominated_by.map(|d| {
+                format!(
+                    "dominated by {}: it holds all {} ledger claims this one holds, and {} more",
+                    d.name,
+                    r.claims.len(),
+                    d.claims.len() - r.claims.len()
+                )
+            }),
+        };
+        let reason = if ruled_out.is_some() {
+            ruled_out
         } else if skill == 0.0 {
             Some(format!(
                 "held-out Brier {:.3} no better than a coin's 0.25",
@@ -255,7 +391,7 @@ pub fn make_rigs(o: &MakeRigs, set_dir: &Path) -> Result<Selection, LabError> {
     }
     if models.is_empty() {
         return Err(LabError::input(
-            "no model of these reports is plausible by the rule (each breaks a claim another holds or scores no better than a coin)",
+            "no model of these reports is plausible by the rule (each is ruled out by the paper's claims or scores no better than a coin)",
         ));
     }
     let total: f64 = models.iter().map(|m| m.weight).sum();
@@ -271,7 +407,11 @@ pub fn make_rigs(o: &MakeRigs, set_dir: &Path) -> Result<Selection, LabError> {
     };
     // What is written must load: a report's interval the wrong way round fails here.
     set.check().map_err(LabError::input)?;
-    Ok(Selection { set, scores })
+    Ok(Selection {
+        set,
+        scores,
+        rule: o.rule,
+    })
 }
 
 impl Selection {
@@ -283,11 +423,19 @@ impl Selection {
             out,
             "# The plausible-rig set of the model selection, made by:\n#   {command}"
         );
-        out.push_str(
-            "# Weight: the held-out Brier skill over a coin, max(0, 1 - B/0.25), normalised; none for a\n\
-             # model that breaks a table claim another model holds. Draws: a seeded Latin hypercube in\n\
-             # each fitted key's 90 % interval (crates/lab/src/compare/make_rigs.rs).\n",
-        );
+        out.push_str(match self.rule {
+            Rule::Ledger => {
+                "# Weight: the held-out Brier skill over a coin, max(0, 1 - B/0.25), normalised; none for a\n\
+                 # model another dominates on the paper's ledger (it holds every claim this one holds, and\n\
+                 # more). Draws: a seeded Latin hypercube in each fitted key's 90 % interval\n\
+                 # (crates/lab/src/compare/make_rigs.rs).\n"
+            }
+            Rule::Tables => {
+                "# Weight: the held-out Brier skill over a coin, max(0, 1 - B/0.25), normalised; none for a\n\
+                 # model that breaks a table claim another model holds. Draws: a seeded Latin hypercube in\n\
+                 # each fitted key's 90 % interval (crates/lab/src/compare/make_rigs.rs).\n"
+            }
+        });
         for s in &self.scores {
             let _ = writeln!(out, "#   {}", s.line());
         }

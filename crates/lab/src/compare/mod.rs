@@ -20,7 +20,7 @@ pub mod verdict;
 pub mod write;
 
 pub use law::{Law, OwnLaw, parse_law};
-pub use make_rigs::{MakeRigs, Selection, make_rigs};
+pub use make_rigs::{MakeRigs, Rule, Selection, make_rigs};
 pub use rig_set::{Rig, RigSet};
 pub use run::{
     CompareInput, CompareOptions, Comparison, ShardDone, compare, compare_merged, compare_shard,

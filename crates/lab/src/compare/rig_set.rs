@@ -55,7 +55,8 @@ pub struct Model {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(extend("x-unit" = "1"))]
     pub brier: Option<f64>,
-    /// The paper's table claims the model's fit holds (provenance).
+    /// The paper's claims the model's fit holds, of those its set's rule judged: the ledger's
+    /// or the tables' (provenance).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schemars(extend("x-unit" = "1"))]
     pub claims_held: Option<usize>,
@@ -63,7 +64,8 @@ pub struct Model {
     /// A model of weight 0 is kept for the record and not run.
     #[schemars(extend("x-unit" = "1", "minimum" = 0))]
     pub weight: f64,
-    /// The fitted plant: dotted `plant.*` keys as `--set` writes them.
+    /// The fitted plant: dotted `plant.*` keys as `--set` writes them (what its calibration
+    /// held fixed, then the fitted keys).
     #[schemars(with = "BTreeMap<String, serde_json::Value>")]
     pub plant: BTreeMap<String, toml::Value>,
     /// The 90 % interval [lo, hi] of every key a draw may set.
