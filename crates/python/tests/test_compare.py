@@ -1,12 +1,13 @@
 """ballplate.compare from Python, a Python callable among the laws: a law against itself under
 another name has no winner, a callable's rows are the runs ballplate.run makes of it on the
 rig's plant (the worst rig's plant file reruns its row), a law against a softer copy wins
-exactly where its runs are better (each pair drawn), and bad laws are refused before anything runs."""
+exactly where its runs are better (each pair drawn), bad laws are refused before anything
+runs, and crates/python/README.md's comparison runs as written."""
 
 import pytest
 
 import ballplate
-from conftest import DATA, MPC3
+from conftest import DATA, MPC3, ROOT, readme_block, run_as_written
 
 RIGS = DATA / "rigs_small.toml"  # 2 draws of each of the two plausible models, seed 0
 SHORT = {"duration_s": 4.0}
@@ -35,6 +36,7 @@ def test_a_python_law_against_itself_has_no_winner_and_reruns_alone(tmp_path):
     # The worst rig's plant file, run alone with the callable, gives its row's ISE.
     worst = v["worst"]
     plant = tmp_path / "worst_law0_vs_law1.toml"
+    assert str(plant) in c.files
     alone = ballplate.run(MPC3, seed=worst["seed"], plant=str(plant), set=SHORT, law=pd_law)
     assert ise(alone) == sum(worst["a"]["ise"]), (ise(alone), worst["a"]["ise"])  # [x, y]
 
@@ -79,3 +81,15 @@ def test_an_exception_in_a_law_is_raised(tmp_path):
 
     with pytest.raises(ZeroDivisionError, match="own bug"):
         ballplate.compare(MPC3, [broken, "mpc3"], rigs=RIGS, out=tmp_path, set=SHORT)
+
+
+def test_the_readmes_comparison_runs_as_written(tmp_path):
+    readme = ROOT / "crates" / "python" / "README.md"
+    scope = run_as_written(readme_block(readme, "<!-- compare:"), str(readme), tmp_path)
+    c = scope["c"]
+    assert [law["spec"] for law in c.json["laws"]] == ["mpc3", "mpc3:solver=qp", "pd"]
+    cases = len(c.json["rigs"]) * len(c.json["seeds"])
+    assert len(c.runs) == 3 * cases and (c.runs["end"] == "completed").all()
+    v = c.verdicts[0]
+    assert (v["a"], v["b"]) == (0, 1) and 0.0 <= v["a_beats"] <= 1.0
+    assert len(c.plots) == 3 and all(p.startswith(str(tmp_path)) for p in c.plots)

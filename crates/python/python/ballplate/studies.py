@@ -295,10 +295,11 @@ class Comparison:
         #: The table ``ballplate compare`` prints.
         self.table: str = d["table"]
         #: The files written: ``compare.json``, ``runs.csv``, the worst rigs' plant files.
-        self.files: list[str] = [str(f) for f in d["files"]]
+        # Absolute, so that ``.runs`` reads the same file wherever the caller is later.
+        self.files: list[str] = [os.path.abspath(f) for f in d["files"]]
         #: Each pair's picture (``compare_A_vs_B.png``): A's ISE against B's per rig, the
         #: diagonal drawn, as ``ballplate compare`` draws it.
-        self.plots: list[str] = [str(f) for f in d["plots"]]
+        self.plots: list[str] = [os.path.abspath(f) for f in d["plots"]]
         #: Lines worth telling (a resume, a run that failed).
         self.notices: list[str] = d["notices"]
 
