@@ -1,13 +1,19 @@
 #!/usr/bin/env python3
 """What each reading of the paper's printed PID, PD and PI settings predicts, on candidate plants.
 
-    python3 bench/pid_readings.py [--seeds 2] [--plant NAME=PLANT.toml ...]
+    python3 bench/pid_readings.py [--seeds 2] [--plant NAME=PLANT.toml ...] [--core]
 
 The paper prints K, T_i and T_d (§5) but not their units. A reading is a choice of
 - the error's unit: millimetres or centimetres (a gain per cm is a tenth of one per mm);
 - the output's unit: degrees of the servo arm, or degrees of the plate (the arm turns L/d =
   6.875 times the plate's angle on x, 5.625 on y, eq. 11-12);
-- the unit of T_i and T_d: seconds, or sampling periods of 50 ms.
+- the unit of T_i and T_d: seconds, or sampling periods of 50 ms;
+- with ``--core``, two readings of the law itself, each on the two unit readings that matter
+  (error in mm, times in s, output in arm or plate degrees): the derivative on the Kalman
+  velocity or on the change of the Kalman position over a period
+  (``controller.derivative = "estimate_difference"``), and the integral's conditional
+  integration alone or also emptied at each set-point step
+  (``controller.integral = "reset_at_step"``).
 Each reading is the law `ballplate` runs (error in mm, arm degrees out, times in s) with its
 gains scaled, so every combination runs as `ballplate run --set controller.k=… --set
 controller.ti=… --set controller.td=…`. Figures 7-9 run on each candidate plant over
@@ -49,15 +55,21 @@ PLANTS = {
 }
 
 
-def readings():
+def readings(core=False):
+    """(error, output, times, derivative, integral) of every reading the table scores."""
+    if core:
+        for output, derivative, integral in itertools.product(
+                ("arm", "plate"), ("estimate", "estimate_difference"), ("anti_windup", "reset_at_step")):
+            yield "mm", output, "s", derivative, integral
+        return
     for error, output, times in itertools.product(("mm", "cm"), ("arm", "plate"), ("s", "periods")):
-        yield error, output, times
+        yield error, output, times, "estimate", "anti_windup"
 
 
 def settings(name, reading):
     """The `--set` overrides that make the law run the printed settings read as `reading`."""
     _, k, ti, td = PRINTED[name]
-    error, output, times = reading
+    error, output, times, derivative, integral = reading
     scale = [1.0, 1.0]
     if error == "cm":
         scale = [s / 10.0 for s in scale]
@@ -69,6 +81,10 @@ def settings(name, reading):
         out.append(f"controller.ti=[{ti * time!r}, {ti * time!r}]")
     if td is not None:
         out.append(f"controller.td=[{td * time!r}, {td * time!r}]")
+        if derivative != "estimate":
+            out.append(f'controller.derivative="{derivative}"')
+    if ti is not None and integral != "anti_windup":
+        out.append(f'controller.integral="{integral}"')
     return out
 
 
@@ -84,16 +100,18 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=2)
     ap.add_argument("--plant", action="append", default=[], metavar="NAME=PLANT.toml")
+    ap.add_argument("--core", action="store_true",
+                    help="the law's own readings (derivative, integral) in place of the units'")
     a = ap.parse_args()
     plants = dict(p.split("=", 1) for p in a.plant) if a.plant else PLANTS
     bin_ = binaries({"ballplate": BALLPLATE})["ballplate"]
-    jobs = [(pn, r, c, s) for pn in plants for r in readings() for c in PRINTED for s in range(a.seeds)]
+    jobs = [(pn, r, c, s) for pn in plants for r in readings(a.core) for c in PRINTED for s in range(a.seeds)]
     with concurrent.futures.ThreadPoolExecutor(max_workers=os.cpu_count() or 2) as pool:
         results = dict(zip(jobs, pool.map(lambda j: run(bin_, plants[j[0]], j[2], j[1], j[3]), jobs)))
-    print("| plant | error | output | T_i, T_d | Table 4 flags right (of 6) | PID settles in (s, x / y; paper 3.75 / 4.5) | PID overshoot (%, x / y) | ISE sums PI / PD / PID (paper 10 087 / 6 084 / 1 322) | mean abs log ISE |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| plant | error | output | T_i, T_d | derivative on | integral | Table 4 flags right (of 6) | PID settles in (s, x / y; paper 3.75 / 4.5) | PID overshoot (%, x / y) | ISE sums PI / PD / PID (paper 10 087 / 6 084 / 1 322) | mean abs log ISE |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for pn in plants:
-        for r in readings():
+        for r in readings(a.core):
             flags, logs, ises = 0, [], []
             for c in PRINTED:
                 runs = [results[(pn, r, c, s)] for s in range(a.seeds)]
@@ -111,7 +129,7 @@ def main() -> None:
             over = [statistics.mean(m["overshoot_pct"][axis] for m in pid) for axis in ("x", "y")]
             ended = {m["end"] for c in PRINTED for s in range(a.seeds) for m in [results[(pn, r, c, s)]]}
             lost = "" if ended == {"completed"} else " (a run lost the ball)"
-            print(f"| {pn} | {r[0]} | {r[1]} degrees | {r[2]} | {flags}{lost} | {times[0]} / {times[1]} | "
+            print(f"| {pn} | {r[0]} | {r[1]} degrees | {r[2]} | {r[3].replace('_', ' ')} | {r[4].replace('_', ' ')} | {flags}{lost} | {times[0]} / {times[1]} | "
                   f"{over[0]:.0f} / {over[1]:.0f} | {ises[0]:.0f} / {ises[1]:.0f} / {ises[2]:.0f} | "
                   f"{statistics.mean(logs):.2f} |")
 

@@ -101,13 +101,28 @@ pub fn encode_config(cfg: &LoopConfig, out: &mut [u32]) -> Option<usize> {
     match &cfg.controller {
         ControllerGains::OpenLoop => w.word(0),
         ControllerGains::Pid(g) => {
-            // A tag of its own for the derivative on the measurement keeps the estimate's
-            // (the firmware's) words as they were.
-            w.word(match g.derivative {
-                PidDerivative::Estimate => 1,
-                PidDerivative::Measurement => 5,
-            });
+            // The firmware's PID (the estimate's velocity, conditional integration) keeps its
+            // words as they were (tag 1), and the derivative on the measurement its tag 5; any
+            // other reading is tag 6 with its derivative and integral after the gains.
+            let standard = g.integral == PidIntegral::ConditionalIntegration;
+            let tag = match g.derivative {
+                PidDerivative::Estimate if standard => 1,
+                PidDerivative::Measurement if standard => 5,
+                _ => 6,
+            };
+            w.word(tag);
             g.axes.iter().for_each(|a| w.fs(&[a.k, a.ti, a.td]));
+            if tag == 6 {
+                w.word(match g.derivative {
+                    PidDerivative::Estimate => 0,
+                    PidDerivative::Measurement => 1,
+                    PidDerivative::EstimateDifference => 2,
+                });
+                w.word(match g.integral {
+                    PidIntegral::ConditionalIntegration => 0,
+                    PidIntegral::ResetAtStep => 1,
+                });
+            }
         }
         ControllerGains::StateFeedback(g) => {
             w.word(2);
@@ -202,7 +217,7 @@ fn decode_into(words: &[u32], out: &mut LoopConfig) -> Option<()> {
     config.controller = ControllerGains::OpenLoop;
     match r.word()? {
         0 => {}
-        tag @ (1 | 5) => {
+        tag @ (1 | 5 | 6) => {
             let mut axes = [PidAxis {
                 k: 0.0,
                 ti: 0.0,
@@ -212,12 +227,31 @@ fn decode_into(words: &[u32], out: &mut LoopConfig) -> Option<()> {
                 let [k, ti, td] = r.fs()?;
                 *a = PidAxis { k, ti, td };
             }
-            let derivative = if tag == 5 {
-                PidDerivative::Measurement
-            } else {
-                PidDerivative::Estimate
+            let (derivative, integral) = match tag {
+                5 => (
+                    PidDerivative::Measurement,
+                    PidIntegral::ConditionalIntegration,
+                ),
+                6 => (
+                    match r.word()? {
+                        0 => PidDerivative::Estimate,
+                        1 => PidDerivative::Measurement,
+                        2 => PidDerivative::EstimateDifference,
+                        _ => return None,
+                    },
+                    match r.word()? {
+                        0 => PidIntegral::ConditionalIntegration,
+                        1 => PidIntegral::ResetAtStep,
+                        _ => return None,
+                    },
+                ),
+                _ => (PidDerivative::Estimate, PidIntegral::ConditionalIntegration),
             };
-            config.controller = ControllerGains::Pid(PidGains { axes, derivative });
+            config.controller = ControllerGains::Pid(PidGains {
+                axes,
+                derivative,
+                integral,
+            });
         }
         2 => {
             config.controller = ControllerGains::StateFeedback(StateFeedbackGains {
@@ -355,7 +389,7 @@ mod tests {
         }
         lit.v[7] = [1.0, 2.0, 3.0, 4.0];
         lit.k_nu[1][OUTPUT_ROWS_MAX - 1] = -3.25;
-        let pid = |derivative| {
+        let pid = |derivative, integral| {
             ControllerGains::Pid(PidGains {
                 axes: [PidAxis {
                     k: 0.09,
@@ -363,12 +397,17 @@ mod tests {
                     td: 0.6,
                 }; 2],
                 derivative,
+                integral,
             })
         };
+        let conditional = PidIntegral::ConditionalIntegration;
         let controllers = [
             ControllerGains::OpenLoop,
-            pid(PidDerivative::Estimate),
-            pid(PidDerivative::Measurement),
+            pid(PidDerivative::Estimate, conditional),
+            pid(PidDerivative::Measurement, conditional),
+            pid(PidDerivative::EstimateDifference, conditional),
+            pid(PidDerivative::Estimate, PidIntegral::ResetAtStep),
+            pid(PidDerivative::Measurement, PidIntegral::ResetAtStep),
             ControllerGains::StateFeedback(StateFeedbackGains {
                 k: [[2.5, 2.2, 0.0, 0.0], [0.0, 0.0, 2.4, 1.9]],
             }),

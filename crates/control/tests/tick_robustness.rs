@@ -24,6 +24,7 @@ fn controllers() -> Vec<ControllerGains> {
                 td: 0.6,
             }; 2],
             derivative: PidDerivative::Estimate,
+            integral: PidIntegral::ConditionalIntegration,
         }),
         ControllerGains::StateFeedback(StateFeedbackGains {
             k: [[2.4966, 2.2137, 0.0, 0.0], [0.0, 0.0, 2.4813, 1.9963]],

@@ -65,9 +65,10 @@ fn controller_lit(c: &ControllerGains) -> String {
                 })
                 .collect();
             format!(
-                "{CRATE}::ControllerGains::Pid({CRATE}::PidGains {{\n{i}axes: [\n{i}    {},\n{i}],\n{i}derivative: {CRATE}::PidDerivative::{:?},\n    }})",
+                "{CRATE}::ControllerGains::Pid({CRATE}::PidGains {{\n{i}axes: [\n{i}    {},\n{i}],\n{i}derivative: {CRATE}::PidDerivative::{:?},\n{i}integral: {CRATE}::PidIntegral::{:?},\n    }})",
                 axes.join(&format!(",\n{i}    ")),
-                p.derivative
+                p.derivative,
+                p.integral
             )
         }
         ControllerGains::StateFeedback(g) => format!(

@@ -5,7 +5,7 @@ use std::str::FromStr;
 
 use ballplate_control::{
     Constraints, ControllerGains, FilterConfig, KalmanConfig, LoopConfig, MpcLaw, PanelCalibration,
-    PidAxis, PidDerivative, PidGains, PwmScaling, StateFeedbackGains, Supervision,
+    PidAxis, PidDerivative, PidGains, PidIntegral, PwmScaling, StateFeedbackGains, Supervision,
 };
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
@@ -415,8 +415,9 @@ pub fn design(preset: Preset, options: &DesignOptions) -> Result<Design> {
                     ti: a.ti as f32,
                     td: a.td as f32,
                 }),
-                // The firmware's choice (§5); a scene asks for the measurement's.
+                // The firmware's choice (§5); a scene asks for another reading.
                 derivative: PidDerivative::Estimate,
+                integral: PidIntegral::ConditionalIntegration,
             });
             (ControllerDesign::Pid { axes }, gains)
         }

@@ -101,6 +101,7 @@ fn normalised_expression(text: &str) -> String {
         ("MpcLaw::", ""),
         ("Averaging::", ""),
         ("PidDerivative::", ""),
+        ("PidIntegral::", ""),
         ("f32::NEG_INFINITY", "-inf"),
         ("f32::INFINITY", "inf"),
         ("f32::NAN", "NaN"),

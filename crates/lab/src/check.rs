@@ -19,11 +19,18 @@ pub fn finite(v: f64, key: &str) -> Result<(), String> {
     }
 }
 
-/// `Ok` for an unset key or one of the two names `a`, `b`; the error names `key`.
-pub fn one_of(v: Option<&str>, key: &str, [a, b]: [&str; 2]) -> Result<(), String> {
+/// `Ok` for an unset key or one of `names`; the error names `key` and every name.
+pub fn one_of<const N: usize>(v: Option<&str>, key: &str, names: [&str; N]) -> Result<(), String> {
     match v {
         None => Ok(()),
-        Some(v) if v == a || v == b => Ok(()),
-        Some(v) => Err(format!("{key} must be \"{a}\" or \"{b}\", got \"{v}\"")),
+        Some(v) if names.contains(&v) => Ok(()),
+        Some(v) => {
+            let quoted: Vec<String> = names.iter().map(|n| format!("\"{n}\"")).collect();
+            let expected = match quoted.split_last() {
+                Some((last, rest)) if !rest.is_empty() => format!("{} or {last}", rest.join(", ")),
+                _ => quoted.join(""),
+            };
+            Err(format!("{key} must be {expected}, got \"{v}\""))
+        }
     }
 }

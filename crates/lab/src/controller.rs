@@ -13,7 +13,7 @@ use ballplate_control::controllers::nonlinear_mpc::NonlinearMpc;
 use ballplate_control::controllers::policy::{POLICY_WORDS_MAX, PolicyLaw};
 use ballplate_control::{
     Averaging, Constraints, ControlLoop, Controller, ControllerGains, FilterConfig, LoopConfig,
-    LoopSettings, PidDerivative, PwmScaling, TickOutput,
+    LoopSettings, PidDerivative, PidIntegral, PwmScaling, TickOutput,
 };
 use ballplate_design::{
     DesignError, DesignOptions, Discretisation, KalmanNoise, MpcForm, Overrides, PidAxisSettings,
@@ -193,10 +193,15 @@ pub fn plan(scene: &Scene) -> Result<ScenePlan, String> {
     if open_loop {
         loop_config.controller = ControllerGains::OpenLoop;
     }
-    if let ControllerGains::Pid(g) = &mut loop_config.controller
-        && scene.controller.derivative.as_deref() == Some("measurement")
-    {
-        g.derivative = PidDerivative::Measurement;
+    if let ControllerGains::Pid(g) = &mut loop_config.controller {
+        match scene.controller.derivative.as_deref() {
+            Some("measurement") => g.derivative = PidDerivative::Measurement,
+            Some("estimate_difference") => g.derivative = PidDerivative::EstimateDifference,
+            _ => {}
+        }
+        if scene.controller.integral.as_deref() == Some("reset_at_step") {
+            g.integral = PidIntegral::ResetAtStep;
+        }
     }
     let qp = scene.controller.solver.as_deref() == Some("qp");
     let qp_gains = if qp {

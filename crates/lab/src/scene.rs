@@ -191,11 +191,18 @@ pub struct ControllerSpec {
     #[schemars(extend("x-unit" = "s"), inner(range(min = 0)))]
     pub td: Option<[f64; 2]>,
     /// What the PID's derivative part differentiates: `estimate` (default: the Kalman
-    /// velocity, as the firmware does) or `measurement` (the filtered panel position's change
-    /// over the period, the variant that "causes the whole system to vibrate strongly", §5).
-    /// PID presets only.
-    #[schemars(extend("enum" = ["estimate", "measurement"]))]
+    /// velocity, as the firmware does), `measurement` (the filtered panel position's change
+    /// over the period, the variant that "causes the whole system to vibrate strongly", §5) or
+    /// `estimate_difference` (the Kalman position's change over the period, another reading of
+    /// §5's "estimate"). PID presets only.
+    #[schemars(extend("enum" = ["estimate", "measurement", "estimate_difference"]))]
     pub derivative: Option<String>,
+    /// What the PID's integral does: `anti_windup` (default: conditional integration, no
+    /// growth while the output sits at a limit and the error pushes it out) or `reset_at_step`
+    /// (the same, and an axis' integral emptied when its set-point steps). The paper names
+    /// neither. PID presets only.
+    #[schemars(extend("enum" = ["anti_windup", "reset_at_step"]))]
+    pub integral: Option<String>,
     /// `open_loop` only: servo-arm angles held from each step's time on. Default: none.
     #[serde(default)]
     pub schedule: Vec<OpenLoopStep>,
@@ -641,7 +648,12 @@ impl Scene {
         one_of(
             c.derivative.as_deref(),
             "controller.derivative",
-            ["estimate", "measurement"],
+            ["estimate", "measurement", "estimate_difference"],
+        )?;
+        one_of(
+            c.integral.as_deref(),
+            "controller.integral",
+            ["anti_windup", "reset_at_step"],
         )?;
         one_of(c.solver.as_deref(), "controller.solver", ["explicit", "qp"])?;
         if c.policy.is_some() {
@@ -722,6 +734,7 @@ impl Scene {
                 ("ti", c.ti.is_some(), pid),
                 ("td", c.td.is_some(), pid),
                 ("derivative", c.derivative.is_some(), pid),
+                ("integral", c.integral.is_some(), pid),
             ];
             if let Some((key, ..)) = keys.iter().find(|(_, given, applies)| *given && !applies) {
                 return Err(format!(

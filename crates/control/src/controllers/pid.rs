@@ -4,10 +4,13 @@
 //! The derivative acts on the Kalman velocity estimate, de/dt = −ẋ for a held set-point:
 //! differentiating the panel measurement makes the plate vibrate (§5), and a set-point step
 //! gives no derivative kick. That variant, de/dt = −Δy / T_s of the filtered measurement, is
-//! kept to show the vibration (`PidDerivative::Measurement`). Anti-windup by conditional integration: the integral does not
-//! grow while the output sits at a limit and the error pushes it further out.
+//! kept to show the vibration (`PidDerivative::Measurement`), and so is the change of the
+//! Kalman position over a period (`PidDerivative::EstimateDifference`), another reading of the
+//! paper's words. Anti-windup by conditional integration: the integral does not grow while the
+//! output sits at a limit and the error pushes it further out; `PidIntegral::ResetAtStep` also
+//! empties an axis' integral when its set-point steps.
 
-use crate::config::{Constraints, PidDerivative, PidGains};
+use crate::config::{Constraints, PidDerivative, PidGains, PidIntegral};
 use crate::law::{Action, ControlLaw, LawInputs};
 
 /// The two PIDs' memory between ticks: the integrals, and the last measurement (for the
@@ -16,15 +19,19 @@ use crate::law::{Action, ControlLaw, LawInputs};
 pub struct PidState {
     /// (1/T_i) ∫ e dt per axis, in mm.
     integral: [f32; 2],
-    /// The last period's filtered measurement per axis, m (NaN: none).
-    last_measured: [f32; 2],
+    /// The last period's position per axis the derivative differences, m (NaN: none): the
+    /// filtered measurement's or the estimate's.
+    last_position: [f32; 2],
+    /// The last period's set-point per axis, m (NaN: none), to see a step.
+    last_setpoint: [f32; 2],
 }
 
 impl Default for PidState {
     fn default() -> Self {
         Self {
             integral: [0.0; 2],
-            last_measured: [f32::NAN; 2],
+            last_position: [f32::NAN; 2],
+            last_setpoint: [f32::NAN; 2],
         }
     }
 }
@@ -35,14 +42,14 @@ impl PidState {
         if let Some(i) = self.integral.get_mut(axis) {
             *i = 0.0;
         }
-        if let Some(m) = self.last_measured.get_mut(axis) {
+        if let Some(m) = self.last_position.get_mut(axis) {
             *m = f32::NAN;
         }
     }
 
-    /// The ball's speed per axis the derivative part uses, m/s: the estimate's, or the
-    /// measurement's change over the period (0 without two measurements in a row). Remembers
-    /// this period's measurement.
+    /// The ball's speed per axis the derivative part uses, m/s: the estimate's velocity, or
+    /// the change over the period of the measurement or of the estimated position (0 without
+    /// two in a row). Remembers this period's position.
     fn speed(
         &mut self,
         source: PidDerivative,
@@ -51,15 +58,33 @@ impl PidState {
         ts: f32,
     ) -> [f32; 2] {
         let mut v = [estimate[1], estimate[3]];
-        if source == PidDerivative::Measurement {
-            for n in 0..2 {
-                let now = measured[n].unwrap_or(f32::NAN);
-                let dy = now - self.last_measured[n];
-                v[n] = if dy.is_finite() { dy / ts } else { 0.0 };
-                self.last_measured[n] = now;
-            }
+        for n in 0..2 {
+            let now = match source {
+                PidDerivative::Estimate => continue,
+                PidDerivative::Measurement => measured[n].unwrap_or(f32::NAN),
+                PidDerivative::EstimateDifference => estimate[2 * n],
+            };
+            let dy = now - self.last_position[n];
+            v[n] = if dy.is_finite() { dy / ts } else { 0.0 };
+            self.last_position[n] = now;
         }
         v
+    }
+
+    /// Empties the integral of every axis whose set-point stepped since the last period (with
+    /// `ResetAtStep`), and remembers this period's set-point.
+    fn reset_at_steps(&mut self, integral: PidIntegral, setpoint: [f32; 2]) {
+        for ((now, last), i) in setpoint
+            .iter()
+            .zip(self.last_setpoint.iter_mut())
+            .zip(self.integral.iter_mut())
+        {
+            let stepped = *now != *last && last.is_finite();
+            if integral == PidIntegral::ResetAtStep && stepped {
+                *i = 0.0;
+            }
+            *last = *now;
+        }
     }
 
     /// Servo-arm angles [ϕ, θ] in rad, before projection.
@@ -75,6 +100,7 @@ impl PidState {
         limits: &Constraints,
     ) -> [f32; 2] {
         let speed = self.speed(gains.derivative, estimate, measured, ts);
+        self.reset_at_steps(gains.integral, setpoint);
         let mut u = [0.0; 2];
         for n in 0..2 {
             let g = gains.axes[n];
@@ -154,6 +180,7 @@ mod tests {
         PidGains {
             axes: [PidAxis { k, ti, td }; 2],
             derivative: PidDerivative::Estimate,
+            integral: PidIntegral::ConditionalIntegration,
         }
     }
 
@@ -208,6 +235,61 @@ mod tests {
         s.step(&g, &[0.0; 4], [Some(0.0), None], [0.0; 2], 0.05, &limits);
         let u = s.step(&g, &[0.0; 4], [Some(0.005), None], [0.0; 2], 0.05, &limits);
         assert_eq!(u, [0.0, 0.0]);
+    }
+
+    #[test]
+    fn derivative_on_the_estimates_difference_ignores_its_velocity() {
+        // The estimate's velocity says 1 m/s, its position moved 5 mm in 50 ms (0.1 m/s):
+        // −0.09·0.6·100 = −5.4° from the second period on, nothing in the first.
+        let mut g = gains(0.09, f32::INFINITY, 0.6);
+        g.derivative = PidDerivative::EstimateDifference;
+        let limits = Constraints::paper();
+        let mut s = PidState::default();
+        let first = s.step(
+            &g,
+            &[0.0, 1.0, 0.0, 1.0],
+            [None; 2],
+            [0.0; 2],
+            0.05,
+            &limits,
+        );
+        assert_eq!(first, [0.0, 0.0]);
+        let u = s.step(
+            &g,
+            &[-0.005, 1.0, 0.0, 1.0],
+            [None; 2],
+            [-0.005, 0.0],
+            0.05,
+            &limits,
+        );
+        assert!((u[0].to_degrees() - 5.4).abs() < 1e-3, "{u:?}");
+        assert_eq!(u[1], 0.0);
+    }
+
+    #[test]
+    fn the_integral_is_emptied_at_a_step_only_when_asked() {
+        let limits = Constraints::paper();
+        let mut g = gains(0.06, 5.0, 0.0);
+        let run = |g: &PidGains| {
+            let mut s = PidState::default();
+            // 10 mm error for 1 s (integral 2 mm), then the x set-point steps 10 mm back.
+            for _ in 0..20 {
+                s.step(g, &[0.0; 4], [None; 2], [0.010, 0.010], 0.05, &limits);
+            }
+            s.step(g, &[0.0; 4], [None; 2], [0.0, 0.010], 0.05, &limits);
+            s.integral
+        };
+        // Conditional integration keeps 2 mm (+ the step period's 0 mm·s/5).
+        let kept = run(&g);
+        assert!(
+            (kept[0] - 2.0).abs() < 1e-4 && (kept[1] - 2.1).abs() < 1e-4,
+            "{kept:?}"
+        );
+        g.integral = PidIntegral::ResetAtStep;
+        let reset = run(&g);
+        // x stepped: emptied, then this period's error (0) integrated; y held: kept.
+        assert_eq!(reset[0], 0.0);
+        assert!((reset[1] - 2.1).abs() < 1e-4, "{reset:?}");
     }
 
     #[test]
