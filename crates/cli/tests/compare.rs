@@ -181,6 +181,18 @@ fn bad_input_is_one_line_and_exit_2() {
         ]),
         &["--rule", "nope", "ledger or tables"],
     );
+    // A report whose calibration file is gone: the lab its model was fitted on is unknown.
+    let report = std::fs::read_to_string(
+        common::repo().join("scenes/calibrated/paper_table3_slow_noise_report.json"),
+    )
+    .unwrap();
+    let mut report: serde_json::Value = serde_json::from_str(&report).unwrap();
+    report["calibration"] = "scenes/calibration/gone.toml".into();
+    let gone = write("gone_report.json", &report.to_string());
+    assert_bad_input(
+        &ballplate(&["rigs", &gone, "--out", out]),
+        &["gone_report.json", "key calibration", "gone.toml"],
+    );
 }
 
 /// The comparison's arguments over `set` into `out`, as one list.
