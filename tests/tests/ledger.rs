@@ -78,3 +78,27 @@ fn the_derivative_on_the_measurement_shakes_the_pids_arms_on_a_noisy_reading() {
     let e = variants::entries(&figures, &variant);
     assert!(claim(&e, "vibrate strongly").holds, "{e:?}");
 }
+
+#[test]
+fn mpc3s_overshoot_on_the_ideal_lab_is_its_designs_on_the_design_model() {
+    // §5's "no overshoot" is the one signal claim every plant breaks. The design itself
+    // predicts the twin's number: the unconstrained loop on the design model, state exact,
+    // overshoots a step by 6.4 / 8.6 %, and the ideal lab's MPC3 by the same within a point
+    // (about 0.3 mm of a 25-30 mm step: the white reading noise, 1 µs PWM steps and the
+    // 5 µs dead band the ideal lab keeps). A plant near the design cannot hold the claim.
+    let twin = metrics("fig05_mpc3", &[]);
+    let d = ballplate_design::design(
+        ballplate_design::Preset::Mpc3,
+        &ballplate_design::DesignOptions::default(),
+    )
+    .unwrap();
+    let design = ballplate_design::step_overshoot_pct(&d).unwrap();
+    let twin = [twin.overshoot_pct.x, twin.overshoot_pct.y];
+    for n in 0..2 {
+        assert!(design[n] > 5.0, "design {design:?}");
+        assert!(
+            (twin[n] - design[n]).abs() < 1.0,
+            "axis {n}: twin {twin:?} vs design {design:?}"
+        );
+    }
+}

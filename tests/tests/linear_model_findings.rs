@@ -2,48 +2,28 @@
 //! the designed controllers on the ideal discrete model of eq. 19-21 (ZOH), with exact state
 //! and no friction, noise or servo: nothing of the twin.
 
-use ballplate_control::ControllerGains;
-use ballplate_design::{DesignOptions, Preset, design};
-use nalgebra::{DVector, dvector};
+use ballplate_design::{DesignOptions, Preset, design, unit_step_outputs};
 
 /// ISE per axis (cm² per 50 ms sample), overshoot (%) and settling time into ±3 mm (s, the
 /// twin's band) of a 25 mm step on both axes, 10 s.
 fn step_response(preset: Preset) -> ([f64; 2], [f64; 2], [f64; 2]) {
     let d = design(preset, &DesignOptions::default()).unwrap();
-    let (a, b) = (&d.model.a, &d.model.b);
     let step = 0.025;
-    let mut x = DVector::<f64>::zeros(4);
-    let mut u = DVector::<f64>::zeros(2);
+    // The state before each of the 200 periods: at rest, then the design's unit response.
+    let outputs = unit_step_outputs(&d, 200).unwrap();
+    let y = std::iter::once([0.0; 2]).chain(outputs.into_iter().take(199));
     let mut ise = [0.0; 2];
     let mut peak = [0.0f64; 2];
     let mut settled = [0.0f64; 2];
-    for k in 0..200 {
-        u = match &d.gains {
-            ControllerGains::StateFeedback(g) => {
-                let e = dvector![x[0] - step, x[1], x[2] - step, x[3]];
-                DVector::from_fn(2, |i, _| {
-                    -(0..4).map(|j| f64::from(g.k[i][j]) * e[j]).sum::<f64>()
-                })
-            }
-            ControllerGains::Mpc(ballplate_control::MpcLaw::Reduced(r)) => {
-                let bu = b * &u;
-                let du = DVector::from_fn(2, |i, _| {
-                    f64::from(r.k_sp[i][i]) * step
-                        - (0..4).map(|j| f64::from(r.k_x[i][j]) * x[j]).sum::<f64>()
-                        - (0..4).map(|j| f64::from(r.k_v[i][j]) * bu[j]).sum::<f64>()
-                });
-                &u + du
-            }
-            _ => unreachable!(),
-        };
+    for (k, y) in y.enumerate() {
         for n in 0..2 {
-            ise[n] += ((x[2 * n] - step) * 100.0).powi(2);
-            peak[n] = peak[n].max(x[2 * n]);
-            if (x[2 * n] - step).abs() > 0.003 {
+            let pos = step * y[n];
+            ise[n] += ((pos - step) * 100.0).powi(2);
+            peak[n] = peak[n].max(pos);
+            if (pos - step).abs() > 0.003 {
                 settled[n] = (k + 1) as f64 * d.model.ts;
             }
         }
-        x = a * &x + b * &u;
     }
     (
         ise,
@@ -72,10 +52,21 @@ fn on_the_papers_model_mpc3_overshoots_and_lqr3_settles_first() {
     // longer". On the model the gains were designed on, MPC3 overshoots a step by more than
     // 5 % on both axes; LQR3 enters a ±3 mm band no later than MPC3 on either axis, and LQR2
     // within 1.5 times MPC3's time on x and sooner on y.
+    // LQR2/3 (dlqr, ζ ≈ 0.71 per axis) overshoot by about 4.3 %, inside the ledger's 5 %, and
+    // MPC3 by more on each axis: the order §5 reports is not the printed gains' on the printed
+    // model, so what kept the rig's MPC3 from overshooting lies outside the design.
     let (_, os3, t3) = step_response(Preset::Mpc3);
-    let (_, _, t_lqr2) = step_response(Preset::Lqr2);
-    let (_, _, t_lqr3) = step_response(Preset::Lqr3);
+    let (_, os_lqr2, t_lqr2) = step_response(Preset::Lqr2);
+    let (_, os_lqr3, t_lqr3) = step_response(Preset::Lqr3);
     assert!(os3[0] > 5.0 && os3[1] > 5.0, "{os3:?}");
+    for n in 0..2 {
+        for os in [os_lqr2[n], os_lqr3[n]] {
+            assert!(
+                (3.0..5.0).contains(&os) && os < os3[n],
+                "{os} vs MPC3 {os3:?}"
+            );
+        }
+    }
     assert!(
         t_lqr3[0] <= t3[0] && t_lqr3[1] < t3[1],
         "{t_lqr3:?} vs {t3:?}"

@@ -18,6 +18,7 @@ pub mod place;
 pub mod plant;
 pub mod presets;
 pub mod report;
+pub mod step_response;
 
 pub use codegen::{emit_qp_gains, emit_rust};
 pub use discretise::{DiscreteModel, Discretisation, c2d, discretise, euler, expm};
@@ -35,3 +36,4 @@ pub use presets::{
     design_named, supervision_for,
 };
 pub use report::DesignReport;
+pub use step_response::{step_overshoot_pct, unit_step_outputs};

@@ -4,7 +4,9 @@
 //! per kind — state feedback: `k` (2×4), `closed_loop_poles`; MPC: `k_nu` (2×2N), `n`, `nu`,
 //! `lambda`, `psi`, `reduced` {`k_sp`, `k_x`, `k_v`} (the equivalent gains of eq. 34 for a
 //! constant set-point), `closed_loop_poles` of the unconstrained loop with exact state; PID:
-//! `k`, `ti`, `td` per axis [x, y] (`ti` is `null` for no integral action). Always: `kalman`.
+//! `k`, `ti`, `td` per axis [x, y] (`ti` is `null` for no integral action). State feedback and
+//! MPC also: `step_overshoot_pct` [x, y], the unconstrained loop's overshoot of a set-point step
+//! on the design model with exact state (`crate::step_response`). Always: `kalman`.
 
 use std::fmt;
 
@@ -85,6 +87,9 @@ pub struct DesignReport {
     pub r: Option<Vec<f64>>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub closed_loop_poles: Option<Vec<[f64; 2]>>,
+    /// Overshoot [x, y] in % of a set-point step on the design model, state exact.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub step_overshoot_pct: Option<[f64; 2]>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub n: Option<usize>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -123,6 +128,7 @@ impl DesignReport {
             q: None,
             r: None,
             closed_loop_poles: None,
+            step_overshoot_pct: crate::step_response::step_overshoot_pct(d),
             n: None,
             nu: None,
             lambda: None,
@@ -283,6 +289,12 @@ impl fmt::Display for DesignReport {
         }
         if let Some(p) = &self.closed_loop_poles {
             write_poles(f, "closed-loop poles", p)?;
+        }
+        if let Some([x, y]) = self.step_overshoot_pct {
+            writeln!(
+                f,
+                "set-point step on the design model (state exact): overshoot {x:.1} / {y:.1} %"
+            )?;
         }
         write_matrix(f, "Kalman L", &self.kalman.l)?;
         write_poles(f, "estimator poles", &self.kalman.poles)
