@@ -29,6 +29,11 @@
 //!   the ball rolls (σ = k v at a steady speed) and dies away at rest, where the slow noise
 //!   is the same at rest as in motion.
 //!
+//! - a mains hum (off by default) adds a sinusoid per axis, A sin(2π f t + φ), φ drawn per
+//!   axis and seed: bounded, the same at rest as in motion, and aliased by the 20 Hz period
+//!   onto the loop's Nyquist frequency, where a derivative gains most and the Kalman filter
+//!   least.
+//!
 //! Every draw comes from one seeded PCG generator, a fixed number of draws per sample, so the
 //! same seed gives bit-identical readings whatever happens. The slow noise and the motion
 //! noise each draw from a generator of their own, and only when they are on, so the first
@@ -72,6 +77,48 @@ pub struct Panel {
     rng: Pcg64,
     slow: SlowNoise,
     motion: SlowNoise,
+    hum: Hum,
+}
+
+/// The mains hum: a sinusoid per axis, its phases drawn once.
+#[derive(Clone, Debug)]
+struct Hum {
+    /// Amplitude [counts]; 0 for off.
+    amplitude: f64,
+    /// 2π f Δt: the phase it advances per sample.
+    step: f64,
+    phase: [f64; 2],
+    /// Samples so far.
+    k: u64,
+}
+
+impl Hum {
+    fn new(params: &PanelParams, seed: u64, sample_interval_s: f64) -> Self {
+        let amplitude = params.hum_counts;
+        // Drawn only when on, from a generator of its own: the other streams stay as they were.
+        let phase = if amplitude > 0.0 {
+            let mut rng = Pcg64::seed_from_u64(seed ^ HUM_STREAM);
+            std::array::from_fn(|_| std::f64::consts::TAU * rng.random::<f64>())
+        } else {
+            [0.0; 2]
+        };
+        Hum {
+            amplitude,
+            step: std::f64::consts::TAU * params.hum_hz * sample_interval_s,
+            phase,
+            k: 0,
+        }
+    }
+
+    /// This sample's hum [counts], [0, 0] when it is off; time moves on either way.
+    fn next(&mut self) -> [f64; 2] {
+        let t = self.k as f64 * self.step;
+        self.k += 1;
+        if self.amplitude <= 0.0 {
+            return [0.0; 2];
+        }
+        self.phase.map(|phi| self.amplitude * (t + phi).sin())
+    }
 }
 
 /// A slow read noise: one Ornstein-Uhlenbeck state per axis [counts].
@@ -115,6 +162,8 @@ impl SlowNoise {
 const SLOW_NOISE_STREAM: u64 = 0x510e_0015_e5ee_d000;
 /// Seed offset of the motion noise's own generator.
 const MOTION_NOISE_STREAM: u64 = 0x3071_0000_0015_e5ee;
+/// Seed offset of the mains hum's phases.
+const HUM_STREAM: u64 = 0x4a11_5000_0000_0050;
 
 impl Panel {
     /// A panel of `size` [m] = [width along x, height along y], sampled every
@@ -135,6 +184,7 @@ impl Panel {
                 sample_interval_s,
                 params.motion_noise_time_s,
             ),
+            hum: Hum::new(params, seed, sample_interval_s),
         }
     }
 
@@ -203,6 +253,7 @@ impl Panel {
         // Time processes: they move on whatever this sample reads.
         let slow = self.slow_noise();
         let motion = self.motion_noise(speed);
+        let hum = self.hum.next();
 
         let p = &self.params;
         let no_touch = if u_nan < p.nan_fraction {
@@ -237,10 +288,10 @@ impl Panel {
             ([x as f32, y as f32], ReadingKind::Displaced)
         } else {
             let c = self.counts_of(input.position);
-            let x = (c[0] + p.noise_counts * noise_x + slow[0] + motion[0])
+            let x = (c[0] + p.noise_counts * noise_x + slow[0] + motion[0] + hum[0])
                 .round()
                 .clamp(0.0, max);
-            let y = (c[1] + p.noise_counts * noise_y + slow[1] + motion[1])
+            let y = (c[1] + p.noise_counts * noise_y + slow[1] + motion[1] + hum[1])
                 .round()
                 .clamp(0.0, max);
             ([x as f32, y as f32], ReadingKind::Touch)

@@ -398,6 +398,25 @@ pub struct PanelParams {
     /// errors"). From 0.1 ms (white at the 1 ms samples) to 50 ms (one period).
     #[schemars(extend("x-unit" = "s", "minimum" = 0.0001, "maximum" = 0.05))]
     pub motion_noise_time_s: f64,
+    /// Mains hum picked up by the panel's floating film, amplitude per sample [counts]: the
+    /// high-impedance divider ("very sensitive to disturbances", §4.1) read through an
+    /// unpulled input (Table 1) takes the mains field as any unshielded high-impedance node
+    /// does. A sinusoid of frequency `hum_hz` per axis, a phase of its own per axis and seed,
+    /// added to every touch reading. At 50 Hz and 20 Hz control, 2.5 cycles fall in each
+    /// period: the mean of a period's samples keeps a residual that changes sign every period
+    /// (the loop's Nyquist frequency), 2 sin(2.5π)/(50 sin(0.05π)) ≈ 0.128 of the amplitude
+    /// at most for n = 50 over 50 ms, more for the mean of fewer, all of it for one sample. The
+    /// same at rest as in motion, and bounded: it moves a reading by at most its amplitude.
+    /// Default 0 (off). At most 100 (8 mm on x per sample): the mean of 50 then leaves up to
+    /// 1 mm, twice the reading-error bound, where §4.1 says n = 50 removes every error.
+    #[schemars(extend("x-unit" = "ADC count", "minimum" = 0, "maximum" = 100))]
+    pub hum_counts: f64,
+    /// Frequency of the mains hum [Hz]. Default 50: the paper's lab is in Poland, on the 50 Hz
+    /// grid. Off nominal by δf (a grid wanders by some ±0.05 Hz) the residual's size beats
+    /// with a period of 1 / (2 δf): 10 s at 0.05 Hz. From 45 to 65 Hz: either grid, off
+    /// nominal by more than any grid runs.
+    #[schemars(extend("x-unit" = "Hz", "minimum" = 45, "maximum" = 65))]
+    pub hum_hz: f64,
 }
 
 impl Default for PanelParams {
@@ -420,6 +439,8 @@ impl Default for PanelParams {
             slow_noise_time_s: 0.05,
             motion_noise_counts_per_m_s: 0.0,
             motion_noise_time_s: 0.002,
+            hum_counts: 0.0,
+            hum_hz: 50.0,
         }
     }
 }
@@ -769,6 +790,12 @@ impl PlantParams {
                 "in [0.0001, 0.05] s",
                 a.motion_noise_time_s,
             ));
+        }
+        if !(0.0..=100.0).contains(&a.hum_counts) {
+            return Err(err("panel.hum_counts", "in [0, 100] counts", a.hum_counts));
+        }
+        if !(45.0..=65.0).contains(&a.hum_hz) {
+            return Err(err("panel.hum_hz", "in [45, 65] Hz", a.hum_hz));
         }
         for axis in 0..2 {
             let (scale, bow) = (a.scale_error.of(axis), a.linearity_error.of(axis));

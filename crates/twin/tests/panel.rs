@@ -475,3 +475,90 @@ fn motion_noise_grows_with_speed_and_dies_away_at_rest() {
         assert_eq!((ra.map(f32::to_bits), ka), (rb.map(f32::to_bits), kb));
     }
 }
+
+/// The mains hum (`panel.hum_counts`, `panel.hum_hz`) is the sinusoid it is said to be: the
+/// mean of n samples at Δt of A sin(ω t + φ) is A sin(n θ/2) / (n sin(θ/2)) · sin(φ + (n−1)θ/2)
+/// from the window's start (θ = ω Δt); at 50 Hz and 1 ms samples a 50-sample period holds 2.5
+/// cycles, so each period's mean is the last one's negated; the mean of 20 (one cycle) removes
+/// it; and at 0 it is off: every reading as without it, bit for bit.
+#[test]
+fn mains_hum_leaves_a_residual_that_alternates_every_period() {
+    let mut p = PlantParams::default();
+    p.panel.noise_counts = 0.0;
+    p.panel.rest_dropout_prob = 0.0;
+    p.panel.rest_displaced_prob = 0.0;
+    let amplitude = 60.0;
+    p.panel.hum_counts = amplitude;
+    let size = [p.plate.width_m, p.plate.height_m];
+    let input = PanelInput {
+        position: [0.01, -0.02],
+        contact: true,
+        normal_force: 0.98,
+        speed: 0.0,
+    };
+    let mut panel = Panel::new(&p.panel, size, 0.001, 3);
+    let c = panel.counts_of(input.position);
+    let r: Vec<[f64; 2]> = (0..3000)
+        .map(|_| {
+            let s = panel.sample(&input).0;
+            [f64::from(s[0]) - c[0], f64::from(s[1]) - c[1]]
+        })
+        .collect();
+    let theta = std::f64::consts::TAU * 50.0 * 0.001;
+    let mean_of = |from: usize, n: usize, axis: usize| {
+        r[from..from + n].iter().map(|v| v[axis]).sum::<f64>() / n as f64
+    };
+    // The phase per axis, from the first sample's reading: A sin φ (within rounding) and the
+    // sign of the next sample's change.
+    for axis in 0..2 {
+        let s0 = (r[0][axis] / amplitude).clamp(-1.0, 1.0);
+        let rising = r[1][axis] > r[0][axis] || (r[1][axis] == r[0][axis] && s0 < 0.0);
+        let phi = if rising {
+            s0.asin()
+        } else {
+            std::f64::consts::PI - s0.asin()
+        };
+        // Rounding moves a reading by half a count at most, the phase read from it by
+        // 0.5 / A / cos φ; the window means below move by at most 0.5 + that through A.
+        let slack = 0.5 + 2.0;
+        for period in 0..60 {
+            let start = period * 50;
+            let t0 = start as f64 * theta;
+            let want = amplitude * (25.0 * theta).sin() / (50.0 * (theta / 2.0).sin())
+                * (phi + t0 + 49.0 * theta / 2.0).sin();
+            let got = mean_of(start, 50, axis);
+            assert!(
+                (got - want).abs() < slack,
+                "axis {axis} period {period}: {got} vs {want}"
+            );
+            if period > 0 {
+                let last = mean_of(start - 50, 50, axis);
+                assert!((got + last).abs() < 1.0, "axis {axis}: {got} after {last}");
+            }
+            // One whole cycle's mean is the clean count, within rounding.
+            assert!(mean_of(start, 20, axis).abs() <= 0.5, "axis {axis}");
+        }
+        // The largest residual of n = 50 is 0.128 A; of one sample, A.
+        let peak50 = (0..60)
+            .map(|k| mean_of(k * 50, 50, axis).abs())
+            .fold(0.0, f64::max);
+        assert!(peak50 < 0.128 * amplitude + 0.5, "{peak50}");
+        let peak1 = r.iter().map(|v| v[axis].abs()).fold(0.0, f64::max);
+        assert!((peak1 - amplitude).abs() <= 0.5, "{peak1}");
+    }
+    // Off, it draws nothing and moves nothing.
+    let on = PlantParams::default();
+    let mut off = on.clone();
+    off.panel.hum_hz = 60.0;
+    let mut a_panel = Panel::new(&on.panel, size, 0.001, 4);
+    let mut b_panel = Panel::new(&off.panel, size, 0.001, 4);
+    for i in 0..5000 {
+        let input = PanelInput {
+            speed: 0.2 * (i as f64 * 0.01).sin().abs(),
+            ..input
+        };
+        let (ra, ka) = a_panel.sample(&input);
+        let (rb, kb) = b_panel.sample(&input);
+        assert_eq!((ra.map(f32::to_bits), ka), (rb.map(f32::to_bits), kb));
+    }
+}
