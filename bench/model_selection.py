@@ -8,8 +8,10 @@ Each REPORT is what `ballplate calibrate FILE --out DIR` writes (`DIR/*_report.j
 report (one row): the parameters fitted and how many sit at a bound of their range (within 1 %
 of it); Table 4's 18 settle / never-settle flags right by the point prediction at the fit; the
 Brier score of those flags by the predicted shares (the share of the plausible plants, those
-inside the 90 % intervals, that settle: a proper score, lower is better, 0.25 for a coin); and
-the mean |log(twin / paper)| of the average settling times where both settle.
+inside the 90 % intervals, that settle: a proper score, lower is better, 0.25 for a coin); the
+mean |log(twin / paper)| of the average settling times where both settle; the Spearman ρ of
+Table 3's nine ISE sums at the fit; and the three LQRs' x / y ISE balance against the rig's
+(Table 3: 0.84, 0.86, 0.80), as the largest |twin ratio / rig ratio − 1| of the three.
 """
 
 from __future__ import annotations
@@ -38,16 +40,26 @@ def row(path: str) -> str:
         lo, hi, v = p["min"], p["max"], r["fitted"][p["key"]]
         if min(v - lo, hi - v) <= 0.01 * (hi - lo):
             at_bound.append(f"`{p['key'].removeprefix('plant.')}` {v:.4g}")
+    ise = {(t["scene"], t["metric"]): t for t in r["targets"] if t["metric"].startswith("ise.")}
+    balance = max(
+        abs((ise[(s, "ise.x")]["measured"] / ise[(s, "ise.y")]["measured"])
+            / (ise[(s, "ise.x")]["observed"] / ise[(s, "ise.y")]["observed"]) - 1.0)
+        for s in ("fig10_lqr1", "fig11_lqr2", "fig12_lqr3")
+    )
+    rho = r["spearman_ise"]
+    rho_text = "–" if rho is None else f"{rho:.2f}"
     return (f"| `{r['calibration']}` | {len(r['parameters'])} | {r['objective']:.4f} | {right} of {len(flags)} "
-            f"| {brier:.3f} | {log_err:.2f} ({len(times)}) | {', '.join(at_bound) or 'none'} |")
+            f"| {brier:.3f} | {log_err:.2f} ({len(times)}) | {rho_text} | {100 * balance:.0f} % "
+            f"| {', '.join(at_bound) or 'none'} |")
 
 
 def main() -> None:
     if len(sys.argv) < 2:
         raise SystemExit("usage: model_selection.py REPORT.json [REPORT.json ...]")
     print("| calibration (fitted on Table 3) | parameters | objective | Table 4 flags right (point) "
-          "| Brier of the flags (shares) | settling |log error| (cells) | at a bound |")
-    print("|---|---|---|---|---|---|---|")
+          "| Brier of the flags (shares) | settling |log error| (cells) | Spearman ρ (Table 3) "
+          "| LQR x / y balance off the rig's (largest) | at a bound |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for path in sys.argv[1:]:
         try:
             print(row(path))
