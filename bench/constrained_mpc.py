@@ -2,7 +2,9 @@
 """Explicit MPC with projection (eq. 34-36) against another MPC law on the same runs: by default
 the MPC with its limits on every move of the horizon, solved each period (a QP); with
 `--against nonlinear` the MPC that predicts with the uncut model (eq. 9-12). Figure 5's scene
-on the rig before the calibrated one (`paper_tables.toml`), MPC1-3, the arm limit u_max at the paper's 20 deg and tighter, and
+on a plant (`--plant`, by default the calibrated rig `paper_rig.toml` that the paper scenes
+carry; `scenes/studies/README.md` also gives the rig before, `paper_tables.toml`), MPC1-3, the
+arm limit u_max at the paper's 20 deg and tighter, and
 optionally a limit on the move per period. Prints a Markdown table: ISE, settling and
 overshoot per axis, the MPC cost the run achieved, J = sum over periods and axes of
 psi (y_sp - y)^2 + lambda du^2 (y the true position in m, du the commanded move in rad, the
@@ -10,8 +12,8 @@ preset's psi and lambda), and the share of periods with an arm at its limit. Wit
 seeds, each cell is the mean over the seeds (a settling time only where every seed settles).
 
     cargo build --release -p ballplate
-    python3 bench/constrained_mpc.py [--seeds 0 1 2] [--scene FILE] [--u-max 20 10 5 3]
-        [--du-max DEG] [--against qp|nonlinear] [--presets mpc1 mpc2 mpc3]
+    python3 bench/constrained_mpc.py [--seeds 0 1 2] [--scene FILE] [--plant FILE]
+        [--u-max 20 10 5 3] [--du-max DEG] [--against qp|nonlinear] [--presets mpc1 mpc2 mpc3]
 
 Both run through `ballplate run` on the same scene, plant and seed: the explicit law as the
 presets fly it, the other with `--set controller.solver=qp` or
@@ -33,8 +35,8 @@ from cargo_bins import target_dir
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 SCENE = "scenes/paper/fig05_mpc3.toml"
-# The rig before the calibrated one, on which the study was measured (scenes/studies/README.md).
-PLANT = "scenes/calibrated/paper_tables.toml"
+# The default rig: the plant every paper scene carries.
+PLANT = "scenes/calibrated/paper_rig.toml"
 # The law compared with the explicit one: its name in the table, the key that selects it.
 AGAINST = {"qp": ("QP", "controller.solver=qp"), "nonlinear": ("nonlinear", "controller.prediction=nonlinear")}
 
@@ -65,6 +67,7 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seeds", type=int, nargs="+", default=[0])
     p.add_argument("--scene", default=SCENE)
+    p.add_argument("--plant", default=PLANT, help="plant file (plant.* keys) every run takes")
     p.add_argument("--u-max", type=float, nargs="+", default=[20, 10, 5, 3], help="arm limits, deg")
     p.add_argument("--du-max", type=float, default=None, help="limit on the move per period, deg (unset: none)")
     p.add_argument("--against", choices=sorted(AGAINST), default="qp")
@@ -109,7 +112,7 @@ def table(cli: pathlib.Path, args: argparse.Namespace, out: pathlib.Path) -> Non
                 limits += ["--set", f"constraints.du_max_deg={args.du_max}"]
             laws: dict[str, tuple[list[dict], list[pathlib.Path]]] = {"ex": ([], []), "other": ([], [])}
             for seed in args.seeds:
-                common = [args.scene, "--plant", PLANT, "--seed", str(seed), "--json",
+                common = [args.scene, "--plant", args.plant, "--seed", str(seed), "--json",
                           "--set", f"controller.preset={preset}", *limits]
                 for law, extra in (("ex", []), ("other", ["--set", other])):
                     path = out / f"{preset}_{u_max}_{seed}_{law}.csv"

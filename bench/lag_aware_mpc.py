@@ -1,14 +1,15 @@
 #!/usr/bin/env python3
 """The paper's MPC against the lag-aware MPC (`controller.lag_s`: the same horizons and weights
 designed on the model with the servo's first-order lag, a Kalman filter on it), MPC1-3, on
-Figure 5's scene and on the scene of large set-point steps, on the rig before the calibrated
-one (`paper_tables.toml`, whose servo lag the lag-aware law is given) and on the ideal lab with that lag alone. Prints a Markdown
+Figure 5's scene and on the scene of large set-point steps, on a rig (`--plant`, by default the
+calibrated rig `paper_rig.toml` that the paper scenes carry; its servo lag is what the
+lag-aware law is given) and on the ideal lab with that lag alone. Prints a Markdown
 table: mean over the seeds of ISE, settling and overshoot per axis, the MPC cost the run
 achieved (J = sum of psi e^2 + lambda du^2, as in `constrained_mpc.py`: the cost both laws
 minimise, on their own models), stalls, runs completed.
 
     cargo build --release -p ballplate
-    python3 bench/lag_aware_mpc.py [--seeds 0 1 2 3]
+    python3 bench/lag_aware_mpc.py [--seeds 0 1 2 3] [--plant FILE]
 
 Every run goes through `ballplate run` on the same scene, plant and seed.
 """
@@ -28,13 +29,13 @@ SCENES = {
     "Figure 5": "scenes/paper/fig05_mpc3.toml",
     "large steps": "scenes/studies/mpc3_large_steps.toml",
 }
-# The rig before the calibrated one, on which the study was measured (scenes/studies/README.md).
-RIG = "scenes/calibrated/paper_tables.toml"
+# The default rig: the plant every paper scene carries.
+RIG = "scenes/calibrated/paper_rig.toml"
 
 
-def rig_lag() -> list[float]:
-    """The calibrated rig's servo lag [x, y], s."""
-    with open(ROOT / RIG, "rb") as f:
+def rig_lag(rig: str) -> list[float]:
+    """The rig's servo lag [x, y], s."""
+    with open(ROOT / rig, "rb") as f:
         lag = tomllib.load(f)["plant"]["servo"]["lag_s"]
     return lag if isinstance(lag, list) else [lag, lag]
 
@@ -58,14 +59,15 @@ def mean_of(runs: list[dict], key: str) -> str:
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3])
+    p.add_argument("--plant", default=RIG, help="the rig: a plant file (plant.* keys)")
     args = p.parse_args()
     cli = target_dir() / "release" / "ballplate"
     if not os.access(cli, os.X_OK):
         raise SystemExit(f"{cli}: not built (see the command in this script's docstring)")
-    lag = rig_lag()
+    lag = rig_lag(args.plant)
     lag_set = f"controller.lag_s=[{lag[0]}, {lag[1]}]"
     labs = {
-        "the rig before": ["--plant", RIG],
+        pathlib.Path(args.plant).stem: ["--plant", args.plant],
         "ideal lab + the rig's lag": ["--plant", "scenes/labs/ideal_lab.toml",
                                       "--set", f"plant.servo.lag_s=[{lag[0]}, {lag[1]}]"],
     }
