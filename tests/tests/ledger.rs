@@ -102,3 +102,49 @@ fn mpc3s_overshoot_on_the_ideal_lab_is_its_designs_on_the_design_model() {
         );
     }
 }
+
+/// `figure` on the ideal lab with `extra`, and its variant with the derivative on the
+/// measurement.
+fn with_derivative_on_measurement(figure: &str, extra: &[&str]) -> Metrics {
+    let extra: Vec<Override> = extra.iter().map(|o| parse(o).unwrap()).collect();
+    let base = ballplate_tests::paper_on_ideal_lab(figure, &extra);
+    run(&variants::Change::DerivativeOnMeasurement.apply(base), None)
+        .unwrap()
+        .metrics
+}
+
+#[test]
+fn a_mains_hum_shakes_the_raw_derivative_and_not_mpc3_once_the_filter_trusts_the_reading_less() {
+    // 20 counts at 50.05 Hz leave at most 0.2 mm after a period's mean, changing sign every
+    // period: the loop's Nyquist frequency, where the PD's raw derivative answers 4.4 °/mm and
+    // MPC3 5.9 °/mm with the default filter, 2.6 °/mm with σ_y = 1 mm
+    // (`reading_error_response.rs`). So the hum shakes MPC3's arms past the dead band with the
+    // default filter, and with the filter at 1 mm it shakes the PD's and not MPC3's: the two
+    // §5 claims that no stationary noise can hold together.
+    let hum = ["plant.panel.hum_counts=20", "plant.panel.hum_hz=50.05"];
+    let trusting_less = [hum[0], hum[1], "kalman.sigma_position_mm=1"];
+    let (mpc3_default, mpc3, pd, pd_raw) = std::thread::scope(|s| {
+        let a = s.spawn(|| metrics("fig05_mpc3", &hum));
+        let b = s.spawn(|| metrics("fig05_mpc3", &trusting_less));
+        let c = s.spawn(|| metrics("fig08_pd", &trusting_less));
+        let d = with_derivative_on_measurement("fig08_pd", &trusting_less);
+        (a.join().unwrap(), b.join().unwrap(), c.join().unwrap(), d)
+    });
+    let still = |m: &Metrics| {
+        let e = signals::entries(&[("mpc3".to_string(), m.clone())]);
+        claim(&e, "arms are still").holds
+    };
+    assert!(
+        !still(&mpc3_default),
+        "{:?}",
+        mpc3_default.settled_rms_du_deg
+    );
+    assert!(still(&mpc3), "{:?}", mpc3.settled_rms_du_deg);
+    let figures = [("pd".to_string(), pd)];
+    let variant = [("pd_derivative_on_measurement".to_string(), pd_raw)];
+    let e = variants::entries(&figures, &variant);
+    assert!(claim(&e, "vibrate strongly").holds, "{e:?}");
+    // The hum is bounded: the resting ball is still read within the reading-error bound.
+    let e = signals::entries(&[("mpc3".to_string(), mpc3.clone())]);
+    assert!(claim(&e, "very rarely").holds, "{e:?}");
+}
