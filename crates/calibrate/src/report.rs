@@ -356,7 +356,11 @@ impl Report {
                 Vec::new()
             },
             ledger: if paper_figures_observed(cal) == ballplate_lab::paper::SCENES.len() {
-                ballplate_lab::ledger::ledger(&named, &fit.variant_runs)
+                ballplate_lab::ledger::ledger(
+                    &named,
+                    &fit.variant_runs,
+                    &ballplate_lab::ledger::DesignFacts::default(),
+                )
             } else {
                 Vec::new()
             },

@@ -179,7 +179,7 @@ pub fn replay(o: &ReplayOptions<'_>) -> Result<Replay, LabError> {
         .collect();
     let verdicts = verdicts(&named);
     let scores = scores(&runs, &verdicts);
-    let ledger = ledger::ledger(&named, &variant_metrics);
+    let ledger = ledger::ledger(&named, &variant_metrics, &design_facts(&scenes));
     Ok(Replay {
         runs,
         verdicts,
@@ -187,6 +187,23 @@ pub fn replay(o: &ReplayOptions<'_>) -> Result<Replay, LabError> {
         variants,
         ledger,
     })
+}
+
+/// What the figures' designs say: MPC3's step on its own design model (the MPC3 figure's
+/// `[model]` and loop keys).
+fn design_facts(scenes: &[(String, Scene)]) -> ledger::DesignFacts {
+    let mpc3 = scenes.iter().find(|(_, s)| s.controller.preset == "mpc3");
+    let overshoot = mpc3.and_then(|(_, s)| {
+        let d = ballplate_design::design(
+            ballplate_design::Preset::Mpc3,
+            &crate::controller::design_options(s),
+        )
+        .ok()?;
+        ballplate_design::step_overshoot_pct(&d)
+    });
+    ledger::DesignFacts {
+        mpc3_step_overshoot_pct: overshoot,
+    }
 }
 
 impl Replay {

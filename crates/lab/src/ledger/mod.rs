@@ -15,11 +15,23 @@ pub use entry::Entry;
 
 use crate::metrics::Metrics;
 
+/// What the design itself says of a claim, printed beside what the twin measured: a claim the
+/// design model breaks with the state known exactly no plant near it can hold.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DesignFacts {
+    /// MPC3's overshoot [x, y] of a set-point step on its design model, % (`None`: not known).
+    pub mpc3_step_overshoot_pct: Option<[f64; 2]>,
+}
+
 /// The whole ledger: figure runs named by controller, variant runs by their
-/// [`variants::Variant`] name.
-pub fn ledger(figures: &[(String, Metrics)], variants: &[(String, Metrics)]) -> Vec<Entry> {
+/// [`variants::Variant`] name, and what the design says (`design`).
+pub fn ledger(
+    figures: &[(String, Metrics)],
+    variants: &[(String, Metrics)],
+    design: &DesignFacts,
+) -> Vec<Entry> {
     let mut out = table::entries(figures);
-    out.extend(signals::entries(figures));
+    out.extend(signals::entries_with(figures, design));
     out.extend(variants::entries(figures, variants));
     out
 }

@@ -2,6 +2,7 @@
 //! set-point, of overshoot, and of the readings (§4.1, §5). A plant model must never break
 //! these, whatever it does to the tables.
 
+use super::DesignFacts;
 use super::entry::Entry;
 
 use super::table::{NO_OVERSHOOT_PCT, max_overshoot};
@@ -93,6 +94,11 @@ type MovesClaim<'a> = (
 /// The signal claims judged on the figure runs (controller name, metrics); a claim whose
 /// controller is missing is left out.
 pub fn entries(runs: &[(String, Metrics)]) -> Vec<Entry> {
+    entries_with(runs, &DesignFacts::default())
+}
+
+/// [`entries`], with what the design says printed beside what was measured.
+pub fn entries_with(runs: &[(String, Metrics)], design: &DesignFacts) -> Vec<Entry> {
     let get = |name: &str| runs.iter().find(|(c, _)| c == name).map(|(_, m)| m);
     let mut out = Vec::new();
     let (mpc1, mpc2, mpc3) = (get("mpc1"), get("mpc2"), get("mpc3"));
@@ -154,8 +160,12 @@ pub fn entries(runs: &[(String, Metrics)]) -> Vec<Entry> {
             "overshoot past each new set-point, larger axis",
             "< 5 %: 2 mm past a 40 mm step, inside the ±3 mm band (the same bound as LQR2/3's \"no overshoot\")",
             format!(
-                "{:.1} / {:.1} %",
-                m.overshoot_pct.x, m.overshoot_pct.y
+                "{:.1} / {:.1} %{}",
+                m.overshoot_pct.x,
+                m.overshoot_pct.y,
+                design.mpc3_step_overshoot_pct.map_or(String::new(), |[x, y]| format!(
+                    " (its design model, state exact: {x:.1} / {y:.1} %)"
+                ))
             ),
             max_overshoot(m) < NO_OVERSHOOT_PCT,
         ));
@@ -306,6 +316,34 @@ mod tests {
         m1.rms_du_deg.x = 1.4; // mean 1.45 < 1.5 × MPC3's
         let e = entries(&runs(&m1, &m2));
         assert!(!holds(&e, "very small") && !holds(&e, "very rapidly"));
+    }
+
+    #[test]
+    fn what_the_design_says_is_printed_beside_the_overshoot_and_judges_nothing() {
+        let mut m = blank();
+        m.overshoot_pct = Xy { x: 4.0, y: 1.0 };
+        let runs = vec![("mpc3".to_string(), m)];
+        let design = DesignFacts {
+            mpc3_step_overshoot_pct: Some([6.4, 8.6]),
+        };
+        let plain = entries(&runs);
+        let with = entries_with(&runs, &design);
+        let find = |e: &[Entry]| {
+            e.iter()
+                .find(|e| e.claim.contains("no overshoot"))
+                .cloned()
+                .unwrap()
+        };
+        let (a, b) = (find(&plain), find(&with));
+        assert_eq!(a.holds, b.holds);
+        assert!(a.holds);
+        assert!(!a.measured.contains("design"), "{}", a.measured);
+        assert!(
+            b.measured
+                .contains("its design model, state exact: 6.4 / 8.6 %"),
+            "{}",
+            b.measured
+        );
     }
 
     #[test]
