@@ -86,6 +86,10 @@ def write(base: pathlib.Path, out: pathlib.Path, start: pathlib.Path | None) -> 
             rel = os.path.relpath(start.resolve(), out.resolve())
             lines += ["\n[optimiser]", 'method = "cmaes"', "particles = 10", "iterations = 8",
                       f"start = {value(rel)}", "step = 0.1"]
+        # The model's cheaper twin for the search, if it has one: its fits are judged as its own.
+        if "search_twin" in cal.get("optimiser", {}):
+            lines.append("\n[optimiser.search_twin]")
+            lines += [f"{k} = {value(v)}" for k, v in cal["optimiser"]["search_twin"].items()]
         if "objective" in cal:
             lines.append("\n[objective]")
             lines += [f"{k} = {value(v)}" for k, v in cal["objective"].items()]

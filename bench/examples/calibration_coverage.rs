@@ -8,8 +8,13 @@
 //! of the truth or has a wide interval (at least 20 % of the range).
 //!
 //! ```sh
-//! cargo run --release --example calibration_coverage -- [RIGS] [SEED]   # default 20 rigs, seed 1
+//! cargo run --release --example calibration_coverage -- [RIGS] [SEED] [SEARCH_DT_S [FINAL]]
 //! ```
+//!
+//! Default 20 rigs, seed 1, the search on the scenes' own twin; `SEARCH_DT_S` (e.g. 0.005)
+//! has the search judge its candidates on a cheaper twin of that physics step and one solver
+//! iteration (`[optimiser.search_twin]`), then `FINAL` generations (default 0) of CMA-ES on the
+//! scenes' own twin; the intervals are on the scenes' own.
 //!
 //! Prints one Markdown row per (rig, parameter) and the summary (`bench/README.md`).
 
@@ -29,6 +34,19 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let rigs: usize = args.first().and_then(|a| a.parse().ok()).unwrap_or(20);
     let seed: u64 = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(1);
+    let search_twin = match args.get(2) {
+        Some(dt) => {
+            let dt: f64 = dt.parse().expect("SEARCH_DT_S: a physics step in seconds");
+            let last: u64 = args
+                .get(3)
+                .map_or(0, |g| g.parse().expect("FINAL: a number of generations"));
+            format!(
+                "[optimiser.search_twin]\ndt_s = {dt}\nsolver_iterations = 1\n\
+                 final_generations = {last}\n"
+            )
+        }
+        None => String::new(),
+    };
     let repo = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let dir = std::env::temp_dir().join(format!("ballplate-coverage-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("a scratch folder");
@@ -63,8 +81,9 @@ fn main() {
         let rig = ballplate_lab::run(&scene, Some(rig_seed)).expect("the rig's run");
         let csv = dir.join(format!("rig{r}.csv"));
         ballplate_record::write_csv(&csv, &rig.trace).expect("the rig's log");
-        let mut text =
-            String::from("[objective]\nseeds = 4\n[optimiser]\nparticles = 12\niterations = 10\n");
+        let mut text = format!(
+            "[objective]\nseeds = 4\n[optimiser]\nparticles = 12\niterations = 10\n{search_twin}"
+        );
         for (k, lo, hi) in PARAMS {
             text += &format!("[[fit]]\nkey = \"{k}\"\nmin = {lo}\nmax = {hi}\n");
         }

@@ -13,6 +13,12 @@
 //! iterations = 30           # generations after the initial one
 //! weights = "active"        # CMA-ES only: or "positive" (see `Weights`)
 //!
+//! [optimiser.search_twin]   # optional: a cheaper twin for the search alone (see `SearchTwin`)
+//! dt_s = 0.005
+//! solver_iterations = 1
+//! final_generations = 3     # then CMA-ES on the scenes' own twin (default 0)
+//! final_step = 0.05         # its first step (default 0.05)
+//!
 //! [[fit]]
 //! key = "plant.ball.viscous_rolling_s"   # a plant.* scene key; `name[i]` fits one component
 //! min = 0.0
@@ -143,6 +149,9 @@ struct RawOptimiser {
     /// CMA-ES only: how a generation's ranked candidates weigh in its update (see
     /// `Weights`). Default `active`.
     weights: Weights,
+    /// The twin the search judges its candidates on, when it is not the scenes' own (see
+    /// `SearchTwin`). Unset: the scenes' own twin throughout.
+    search_twin: Option<SearchTwin>,
 }
 
 impl Default for RawOptimiser {
@@ -154,7 +163,55 @@ impl Default for RawOptimiser {
             start: None,
             step: super::optimise::CMAES_START_STEP,
             weights: Weights::Active,
+            search_twin: None,
         }
+    }
+}
+
+/// A cheaper twin for the search alone, a screening model: every candidate the search
+/// evaluates runs with this physics step and these solver iterations, and the plant it ends at
+/// is then assessed on the scenes' own twin: the fit's objective, the profile, the intervals,
+/// the predictions and the suggestions. It changes which plant the search ends at (within what
+/// `bench/README.md`, "A cheaper twin for the search", measured), never what the report
+/// computes at that plant.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize, JsonSchema, serde::Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SearchTwin {
+    /// The search's physics step (`plant.physics.dt_s`); it must divide the control period.
+    #[schemars(extend("x-unit" = "s", "exclusiveMinimum" = 0, "maximum" = 0.01))]
+    pub dt_s: f64,
+    /// The search's Rapier solver iterations (`plant.physics.solver_iterations`).
+    #[schemars(extend("x-unit" = "1", "minimum" = 1, "maximum" = 64))]
+    pub solver_iterations: u32,
+    /// Generations of CMA-ES on the scenes' own twin after the search, from the plant the
+    /// cheaper twin's search ended at (that plant first): they correct what the cheaper twin
+    /// gets wrong near the optimum. Default 0: none, the search's plant is the fit.
+    #[serde(default)]
+    #[schemars(extend("x-unit" = "1", "maximum" = 100))]
+    pub final_generations: u64,
+    /// Those generations' first step, as a share of each parameter's bounds. Default 0.05.
+    #[serde(default = "default_final_step")]
+    #[schemars(extend("x-unit" = "1", "exclusiveMinimum" = 0, "maximum" = 1))]
+    pub final_step: f64,
+}
+
+fn default_final_step() -> f64 {
+    0.05
+}
+
+impl SearchTwin {
+    /// The scene keys that make a scene run on this twin.
+    fn overrides(&self) -> [Override; 2] {
+        [
+            Override {
+                key: "plant.physics.dt_s".into(),
+                value: toml::Value::Float(self.dt_s),
+            },
+            Override {
+                key: "plant.physics.solver_iterations".into(),
+                value: toml::Value::Integer(i64::from(self.solver_iterations)),
+            },
+        ]
     }
 }
 
@@ -402,6 +459,12 @@ pub struct Calibration {
     pub predictions: Vec<PredictionScene>,
     /// Applied to every scene before the fit: the file's `plant`, then `--plant` and `--set`.
     pub base: Vec<Override>,
+    /// The twin the search judges its candidates on (`[optimiser.search_twin]`), when it is
+    /// not the scenes' own.
+    pub search_twin: Option<SearchTwin>,
+    /// This is the search's calibration ([`Calibration::for_search`]): its scenes run on
+    /// `search_twin`, and the journal keeps its values apart from the scenes' own twin's.
+    pub on_search_twin: bool,
 }
 
 impl Calibration {
@@ -491,6 +554,8 @@ impl Calibration {
             candidates: Vec::new(),
             predictions: Vec::new(),
             base: file_base,
+            search_twin: raw.optimiser.search_twin,
+            on_search_twin: false,
         };
         for t in &raw.target {
             cal.scene_index(dir, &t.scene)?;
@@ -636,6 +701,29 @@ impl Calibration {
                 seed: t.seed,
             });
         }
+        if let Some(twin) = cal.search_twin {
+            if twin.final_generations > 100 || !(twin.final_step > 0.0 && twin.final_step <= 1.0) {
+                return Err(err(format!(
+                    "optimiser.search_twin: final_generations must be at most 100 and \
+                     final_step in (0, 1] (a share of each parameter's bounds), got {} and {}",
+                    twin.final_generations, twin.final_step
+                )));
+            }
+            let search = cal.for_search();
+            let period = cal.scenes[0].scene.control_period();
+            let steps = period / twin.dt_s;
+            if !(twin.dt_s > 0.0 && twin.dt_s <= 0.01) || (steps - steps.round()).abs() > 1e-6 {
+                return Err(err(format!(
+                    "optimiser.search_twin.dt_s must be in (0, 0.01] s and divide the control \
+                     period of {period} s, got {}",
+                    twin.dt_s
+                )));
+            }
+            for s in &search.scenes {
+                overrides::parse_scene(&s.text, &s.path, &search.base)
+                    .map_err(|e| err(format!("optimiser.search_twin: {}", e.0)))?;
+            }
+        }
         if cal
             .targets
             .iter()
@@ -666,6 +754,17 @@ impl Calibration {
         let scene = overrides::parse_scene(&text, &path, &self.base)?;
         self.scenes.push(SceneSource { path, text, scene });
         Ok(self.scenes.len() - 1)
+    }
+
+    /// The calibration the search evaluates its candidates with: this one, or, with
+    /// `[optimiser.search_twin]`, this one with that twin's physics keys on every scene.
+    pub fn for_search(&self) -> Calibration {
+        let mut search = self.clone();
+        if let Some(twin) = self.search_twin {
+            search.base.extend(twin.overrides());
+            search.on_search_twin = true;
+        }
+        search
     }
 
     /// The scene `i` with the base overrides and the fitted values `x` applied.

@@ -180,12 +180,12 @@ fn seed_objective(
     journal: &Journal,
     before_run: &(dyn Fn() -> Result<(), String> + Sync),
 ) -> Result<f64, String> {
-    if let Some(v) = journal.seed_objective(x, Some(k)) {
+    if let Some(v) = journal.seed_objective(x, Some(k), cal.on_search_twin) {
         return Ok(v);
     }
     before_run()?;
     let v = objective::seed_objective(cal, x, k)?;
-    journal.keep_seed_objective(x, Some(k), v)?;
+    journal.keep_seed_objective(x, Some(k), cal.on_search_twin, v)?;
     Ok(v)
 }
 
@@ -197,12 +197,12 @@ fn whole_objective(
     journal: &Journal,
     before_run: &(dyn Fn() -> Result<(), String> + Sync),
 ) -> Result<f64, String> {
-    if let Some(v) = journal.seed_objective(x, None) {
+    if let Some(v) = journal.seed_objective(x, None, cal.on_search_twin) {
         return Ok(v);
     }
     before_run()?;
     let v = objective::evaluate(cal, x)?.objective;
-    journal.keep_seed_objective(x, None, v)?;
+    journal.keep_seed_objective(x, None, cal.on_search_twin, v)?;
     Ok(v)
 }
 

@@ -187,43 +187,29 @@ pub struct Assessment {
     pub plausible: Vec<Vec<f64>>,
     /// Candidate plants evaluated (each on [`seeds`] seeds): the fit and the profiles' values.
     pub evaluations: usize,
+    /// The objective at the fit on the intervals' seeds.
+    pub objective_at_fit: f64,
 }
 
-/// The intervals of every fitted parameter around the fitted `values`, what the plausible
-/// runs predict for every target, and the plausible plants. What each plant's runs score is
-/// read from `journal` when it holds it, and kept there when it is computed.
+/// The intervals of every fitted parameter around the fitted `values`, whose runs on the
+/// intervals' [`seeds`] are `fit` (they stand in for the pseudo-rigs), what the plausible runs
+/// predict for every target, and the plausible plants. What each plant's runs score is read
+/// from `journal` when it holds it, and kept there when it is computed.
 pub fn intervals(
     cal: &Calibration,
     values: &[f64],
+    fit: &Sims,
     names: &[String],
     tick: &super::Tick<'_>,
     journal: &Journal,
 ) -> Result<Assessment, String> {
     let k = seeds(cal);
     let grid_value = |i: usize, g: usize| cal.fit[i].at_fraction(g as f64 / (GRID - 1) as f64);
-    // The fit's runs stand in for the pseudo-rigs of every plant's scores: run when the first
-    // plant the journal does not hold needs them.
-    let at_fit: std::sync::OnceLock<Sims> = std::sync::OnceLock::new();
-    let at_fit_lock = std::sync::Mutex::new(());
-    let fit_runs = || -> Result<&Sims, String> {
-        if let Some(s) = at_fit.get() {
-            return Ok(s);
-        }
-        let _only_one = at_fit_lock
-            .lock()
-            .map_err(|_| "the intervals' lock is poisoned")?;
-        if let Some(s) = at_fit.get() {
-            return Ok(s);
-        }
-        let s = objective::simulate(cal, values, k)?;
-        Ok(at_fit.get_or_init(|| s))
-    };
     let scored = |x: &[f64]| -> Result<IntervalScores, String> {
         tick()?;
         if let Some(s) = journal.interval_scores(x) {
             return Ok(s);
         }
-        let fit = fit_runs()?;
         let s = if x == values {
             scores(cal, fit, fit, k)
         } else {
@@ -340,6 +326,7 @@ pub fn intervals(
         predictions,
         plausible,
         evaluations: candidates.len(),
+        objective_at_fit: at_fit_scores.rig,
     })
 }
 

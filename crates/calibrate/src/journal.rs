@@ -87,6 +87,7 @@ fn fingerprint(cal: &crate::Calibration) -> String {
             &cal.start,
             cal.step,
             cal.seeds,
+            cal.search_twin,
         ),
         (
             &cal.fit,
@@ -121,10 +122,13 @@ pub struct IntervalScores {
 #[derive(Deserialize, Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 enum Line {
-    /// The objective of plant `x` on seed `seed` alone (`None`: over every seed at once).
+    /// The objective of plant `x` on seed `seed` alone (`None`: over every seed at once), on
+    /// the search's twin when `search_twin` (`[optimiser.search_twin]`).
     Seed {
         x: Vec<u64>,
         seed: Option<usize>,
+        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+        search_twin: bool,
         j: u64,
     },
     /// An interval plant's scores.
@@ -153,8 +157,9 @@ fn measured_of(s: &str) -> Option<Measured> {
     })
 }
 
-/// A seed line's key: the plant's bits and the seed (`None`: all seeds at once).
-type SeedKey = (Vec<u64>, Option<usize>);
+/// A seed line's key: the plant's bits, the seed (`None`: all seeds at once) and whether it
+/// ran on the search's twin.
+type SeedKey = (Vec<u64>, Option<usize>, bool);
 
 /// The values a calibration computed, kept in memory and, when the journal has a file,
 /// appended to it as they come.
@@ -263,8 +268,16 @@ impl Journal {
             return None;
         }
         match serde_json::from_str::<Line>(body).ok()? {
-            Line::Seed { x, seed, j } => {
-                self.seeds.lock().ok()?.insert((x, seed), f64::from_bits(j));
+            Line::Seed {
+                x,
+                seed,
+                search_twin,
+                j,
+            } => {
+                self.seeds
+                    .lock()
+                    .ok()?
+                    .insert((x, seed, search_twin), f64::from_bits(j));
             }
             Line::Interval {
                 x,
@@ -315,25 +328,33 @@ impl Journal {
         Ok(())
     }
 
-    /// The objective of plant `x` on seed `seed` (`None`: over all seeds), if computed.
-    pub fn seed_objective(&self, x: &[f64], seed: Option<usize>) -> Option<f64> {
-        self.seeds.lock().ok()?.get(&(bits(x), seed)).copied()
+    /// The objective of plant `x` on seed `seed` (`None`: over all seeds), on the search's
+    /// twin when `search_twin`, if computed.
+    pub fn seed_objective(&self, x: &[f64], seed: Option<usize>, search_twin: bool) -> Option<f64> {
+        self.seeds
+            .lock()
+            .ok()?
+            .get(&(bits(x), seed, search_twin))
+            .copied()
     }
 
-    /// Keeps the objective of plant `x` on seed `seed`.
+    /// Keeps the objective of plant `x` on seed `seed` (on the search's twin when
+    /// `search_twin`).
     pub fn keep_seed_objective(
         &self,
         x: &[f64],
         seed: Option<usize>,
+        search_twin: bool,
         j: f64,
     ) -> Result<(), String> {
         let x = bits(x);
         if let Ok(mut m) = self.seeds.lock() {
-            m.insert((x.clone(), seed), j);
+            m.insert((x.clone(), seed, search_twin), j);
         }
         self.append(&Line::Seed {
             x,
             seed,
+            search_twin,
             j: j.to_bits(),
         })
     }
@@ -430,8 +451,10 @@ mod tests {
         };
         {
             let j = Journal::open(&path, &identity(1), false).unwrap();
-            j.keep_seed_objective(&x, Some(2), std::f64::consts::PI / 7.0)
+            j.keep_seed_objective(&x, Some(2), false, std::f64::consts::PI / 7.0)
                 .unwrap();
+            // The same plant and seed on the search's twin: another value, kept apart.
+            j.keep_seed_objective(&x, Some(2), true, 0.25).unwrap();
             j.keep_interval_scores(&x, &scores).unwrap();
         }
         // A third line cut off half way by a kill.
@@ -439,18 +462,19 @@ mod tests {
         text.push_str("0123 {\"kind\":\"seed\",\"x\":[1");
         std::fs::write(&path, &text).unwrap();
         let j = Journal::open(&path, &identity(1), false).unwrap();
-        assert_eq!((j.resumed, j.dropped), (2, 1));
+        assert_eq!((j.resumed, j.dropped), (3, 1));
         assert_eq!(
-            j.seed_objective(&x, Some(2)).map(f64::to_bits),
+            j.seed_objective(&x, Some(2), false).map(f64::to_bits),
             Some((std::f64::consts::PI / 7.0).to_bits())
         );
-        assert_eq!(j.seed_objective(&x, Some(1)), None);
+        assert_eq!(j.seed_objective(&x, Some(2), true), Some(0.25));
+        assert_eq!(j.seed_objective(&x, Some(1), false), None);
         assert_eq!(j.interval_scores(&x), Some(scores));
         // The journal was rewritten without the cut line: appending goes on cleanly.
-        j.keep_seed_objective(&x, None, 0.5).unwrap();
+        j.keep_seed_objective(&x, None, false, 0.5).unwrap();
         drop(j);
         let j = Journal::open(&path, &identity(1), false).unwrap();
-        assert_eq!((j.resumed, j.dropped), (3, 0));
+        assert_eq!((j.resumed, j.dropped), (4, 0));
     }
 
     #[test]
@@ -459,7 +483,7 @@ mod tests {
         let path = dir.join(FILE_NAME);
         Journal::open(&path, &identity(1), false)
             .unwrap()
-            .keep_seed_objective(&[0.5], Some(0), 1.0)
+            .keep_seed_objective(&[0.5], Some(0), false, 1.0)
             .unwrap();
         let e = Journal::open(&path, &identity(2), false).err().unwrap();
         assert!(
@@ -484,7 +508,7 @@ mod tests {
         // --fresh: the old journal is gone, nothing is resumed.
         let j = Journal::open(&path, &identity(2), true).unwrap();
         assert_eq!((j.resumed, j.dropped), (0, 0));
-        assert_eq!(j.seed_objective(&[0.5], Some(0)), None);
+        assert_eq!(j.seed_objective(&[0.5], Some(0), false), None);
         // A line whose check fails (edited, or of another identity) is dropped, not read.
         let mut text = std::fs::read_to_string(&path).unwrap();
         text.push_str("0000000000000000 {\"kind\":\"seed\",\"x\":[1],\"seed\":0,\"j\":1}\n");

@@ -29,7 +29,7 @@ pub mod schema;
 pub mod suggest;
 pub mod trajectory;
 
-pub use file::{Calibration, FitParam, Method, Observed, Target, Trajectory, Weights};
+pub use file::{Calibration, FitParam, Method, Observed, SearchTwin, Target, Trajectory, Weights};
 pub use interval::Interval;
 pub use journal::Journal;
 pub use objective::Evaluation;
@@ -39,27 +39,68 @@ use optimise::Problem;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
-/// Fraction of a parameter's range by which the profile steps away from the best point.
-pub const PROFILE_STEP: f64 = 0.1;
-
-/// How the objective changes when one parameter leaves the best point by ±[`PROFILE_STEP`]
-/// of its range (one side only at a bound).
+/// How the objective changes when one parameter leaves the best point for its nearest values
+/// on either side in the intervals' profile ([`interval`]; one side only at a bound), the
+/// others at the fit, on the intervals' seeds.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Sensitivity {
     /// The plant key profiled.
     pub key: String,
-    /// Objective at best − step and best + step (`None` beyond a bound).
+    /// Objective at the profile's nearest value below the fit and above it (`None` where the
+    /// fit is at a bound).
     pub minus: Option<f64>,
     /// See `minus`.
     pub plus: Option<f64>,
+    /// How far below and above the fit those values lie, as shares of the bounds.
+    pub steps: [Option<f64>; 2],
     /// The smaller rise of the objective over the sides profiled.
     pub rise: f64,
-    /// Second difference of the objective per (fraction of range)², both sides present; a
-    /// one-sided profile gives 2·rise/step² (a parabola through the best point).
+    /// Second difference of the objective per (fraction of range)² over the two sides (steps
+    /// h₋, h₊: 2·(Δ₋/h₋ + Δ₊/h₊)/(h₋ + h₊)); a one-sided profile gives 2·rise/h² (a parabola
+    /// through the best point).
     pub curvature: f64,
     /// The parameter's 90 % interval is narrower than [`interval::PINNED_WIDTH`] of its
     /// bounds: the data decides its value.
     pub pinned: bool,
+}
+
+impl Sensitivity {
+    /// Parameter `key`'s sensitivity read off its interval: the profile's nearest values
+    /// either side of `fitted`, whose objective there is `at_fit` (a profile's rise is over a
+    /// minimum common to its points, so differences of rises are differences of objectives).
+    fn of(key: &str, f: &FitParam, fitted: f64, at_fit: f64, iv: &Interval) -> Sensitivity {
+        let rise_at_fit = iv
+            .profile
+            .iter()
+            .filter(|(v, _)| *v == fitted)
+            .map(|(_, r)| *r)
+            .fold(f64::INFINITY, f64::min);
+        let below = iv.profile.iter().rfind(|(v, _)| *v < fitted);
+        let above = iv.profile.iter().find(|(v, _)| *v > fitted);
+        let side = |p: Option<&(f64, f64)>| {
+            p.map(|(v, r)| ((v - fitted).abs() / f.range(), r - rise_at_fit))
+        };
+        let (m, p) = (side(below), side(above));
+        let rise = [m, p]
+            .iter()
+            .flatten()
+            .map(|(_, d)| *d)
+            .fold(f64::INFINITY, f64::min);
+        let curvature = match (m, p) {
+            (Some((hm, dm)), Some((hp, dp))) => 2.0 * (dm / hm + dp / hp) / (hm + hp),
+            (Some((h, _)), None) | (None, Some((h, _))) => 2.0 * rise / (h * h),
+            (None, None) => 0.0,
+        };
+        Sensitivity {
+            key: key.to_string(),
+            minus: m.map(|(_, d)| at_fit + d),
+            plus: p.map(|(_, d)| at_fit + d),
+            steps: [m.map(|(h, _)| h), p.map(|(h, _)| h)],
+            rise,
+            curvature,
+            pinned: iv.pinned,
+        }
+    }
 }
 
 /// The outcome of a calibration.
@@ -94,24 +135,44 @@ pub struct Fit {
     pub searched: bool,
 }
 
-/// Objective evaluations a calibration makes at most: the search's (CMA-ES may end sooner), the re-run of the best point, the
-/// profile's two per parameter and the intervals' grid.
+/// Objective evaluations a calibration makes at most: the search's (CMA-ES may end sooner), the
+/// re-run of the best point and the intervals' grid.
 pub fn planned_evaluations(cal: &Calibration) -> usize {
     search_evaluations(cal) + assessment_evaluations(cal)
 }
 
 /// Objective evaluations the search makes at most: every generation's candidates, and for
-/// CMA-ES its first mean.
+/// CMA-ES its first mean; then, after a search on a cheaper twin, its final generations on the
+/// scenes' own and their first mean.
 pub fn search_evaluations(cal: &Calibration) -> usize {
-    cal.particles * (cal.iterations as usize + 1) + usize::from(cal.method == Method::Cmaes)
+    cal.particles * (cal.iterations as usize + 1)
+        + usize::from(cal.method == Method::Cmaes)
+        + final_evaluations(cal)
 }
 
-/// Steps of the assessment at given values (`--at`): the point, its ±step profile, the
-/// intervals' grid, and the `[[prediction]]` scenes' runs (one step for all of them).
+/// Evaluations of the final generations on the scenes' own twin (`[optimiser.search_twin]`).
+fn final_evaluations(cal: &Calibration) -> usize {
+    match cal.search_twin {
+        Some(t) if t.final_generations > 0 => 1 + cal.particles * t.final_generations as usize,
+        _ => 0,
+    }
+}
+
+/// What one evaluation of the search costs beside one of the assessment, for a time to
+/// finish: 1 on the scenes' own twin; on `[optimiser.search_twin]`, the ratio of their physics
+/// steps (a run's cost is its steps; the final generations on the scenes' own twin are
+/// counted at this share too, an underestimate where they are many).
+pub fn search_cost_share(cal: &Calibration) -> f64 {
+    match (cal.search_twin, cal.scenes.first()) {
+        (Some(t), Some(s)) => (s.scene.plant.physics.dt_s / t.dt_s).min(1.0),
+        _ => 1.0,
+    }
+}
+
+/// Steps of the assessment at given values (`--at`): the point, the intervals' grid, and the
+/// `[[prediction]]` scenes' runs (one step for all of them).
 pub fn assessment_evaluations(cal: &Calibration) -> usize {
-    1 + 2 * cal.fit.len()
-        + interval::planned_evaluations(cal)
-        + usize::from(!cal.predictions.is_empty())
+    1 + interval::planned_evaluations(cal) + usize::from(!cal.predictions.is_empty())
 }
 
 /// Fits `cal` with its search seeded by `seed`, on `jobs` threads (default: one per core);
@@ -139,9 +200,10 @@ pub fn calibrate_until(
 ) -> Result<Fit, String> {
     let pool = worker_pool(jobs)?;
     let planned = planned_evaluations(cal);
-    let problem = Problem::new(cal, journal, planned, progress, stop);
+    let search_cal = cal.for_search();
+    let problem = Problem::new(&search_cal, journal, planned, progress, stop);
     pool.install(|| {
-        let (values, best, problem) = optimise::search(problem, seed)?;
+        let (values, best, problem) = search_then_finish(problem, cal, seed)?;
         let searched = problem.evaluations.load(Ordering::Relaxed);
         let pruned = problem.pruned.load(Ordering::Relaxed);
         let skipped_runs = problem.skipped_runs.load(Ordering::Relaxed);
@@ -173,11 +235,32 @@ pub fn search(
 ) -> Result<(Vec<f64>, f64, usize), String> {
     let pool = worker_pool(jobs)?;
     let journal = Journal::in_memory();
-    let problem = Problem::new(cal, &journal, search_evaluations(cal), progress, None);
+    let search_cal = cal.for_search();
+    let problem = Problem::new(
+        &search_cal,
+        &journal,
+        search_evaluations(cal),
+        progress,
+        None,
+    );
     pool.install(|| {
-        let (values, best, problem) = optimise::search(problem, seed)?;
+        let (values, best, problem) = search_then_finish(problem, cal, seed)?;
         Ok((values, best, problem.evaluations.load(Ordering::Relaxed)))
     })
+}
+
+/// The file's search (on its search twin, if it names one), then that twin's final
+/// generations on the scenes' own twin of `cal`, if any.
+fn search_then_finish<'a>(
+    problem: Problem<'a>,
+    cal: &'a Calibration,
+    seed: u64,
+) -> Result<(Vec<f64>, f64, Problem<'a>), String> {
+    let (values, best, problem) = optimise::search(problem, seed)?;
+    if final_evaluations(cal) == 0 {
+        return Ok((values, best, problem));
+    }
+    optimise::finish_on_own_twin(problem, cal, &values, seed)
 }
 
 /// The assessment's [`Tick`]: counts each evaluation on the progress bar after where the
@@ -333,32 +416,17 @@ fn assess_values(
     journal: &Journal,
 ) -> Result<Fit, String> {
     tick()?;
-    let best = objective::evaluate(cal, &values)?;
-    let profile: Vec<(usize, f64)> = (0..cal.fit.len())
-        .flat_map(|i| [(i, -PROFILE_STEP), (i, PROFILE_STEP)])
-        .collect();
-    let side: Vec<Option<f64>> = profile
-        .par_iter()
-        .map(|&(i, step)| {
-            let f = &cal.fit[i];
-            let v = values[i] + step * f.range();
-            if v < f.min - 1e-12 || v > f.max + 1e-12 {
-                return Ok(None);
-            }
-            let mut x = values.clone();
-            x[i] = v.clamp(f.min, f.max);
-            tick()?;
-            generation::objective(cal, &x, journal, &|| Ok(())).map(Some)
-        })
-        .collect::<Result<_, String>>()?;
-    let f0 = best.objective;
+    // The fit's runs on the intervals' seeds, whose first are the objective's.
+    let fit_runs = objective::simulate(cal, &values, interval::seeds(cal))?;
+    let best = objective::evaluation_of(cal, fit_runs.first_seeds(cal.seeds));
     let names = file::fit_names(&cal.fit);
     let interval::Assessment {
         intervals,
         predictions,
         plausible,
         evaluations: interval_evaluations,
-    } = interval::intervals(cal, &values, &names, tick, journal)?;
+        objective_at_fit,
+    } = interval::intervals(cal, &values, &fit_runs, &names, tick, journal)?;
     if !cal.predictions.is_empty() {
         tick()?;
     }
@@ -368,35 +436,12 @@ fn assess_values(
         .fit
         .iter()
         .enumerate()
-        .map(|(i, _)| {
-            let (minus, plus) = (side[2 * i], side[2 * i + 1]);
-            let rise = [minus, plus]
-                .iter()
-                .flatten()
-                .map(|v| v - f0)
-                .fold(f64::INFINITY, f64::min);
-            let h2 = PROFILE_STEP * PROFILE_STEP;
-            let curvature = match (minus, plus) {
-                (Some(m), Some(p)) => (m - 2.0 * f0 + p) / h2,
-                _ => 2.0 * rise / h2,
-            };
-            Sensitivity {
-                key: names[i].clone(),
-                minus,
-                plus,
-                rise,
-                curvature,
-                pinned: intervals[i].pinned,
-            }
-        })
+        .map(|(i, f)| Sensitivity::of(&names[i], f, values[i], objective_at_fit, &intervals[i]))
         .collect();
     Ok(Fit {
         objective: best.objective,
         values,
-        evaluations: searched.unwrap_or(0)
-            + 1
-            + side.iter().filter(|s| s.is_some()).count()
-            + interval_evaluations,
+        evaluations: searched.unwrap_or(0) + 1 + interval_evaluations,
         pruned: 0,
         skipped_runs: 0,
         variant_runs,

@@ -79,6 +79,7 @@ impl Evaluation {
 }
 
 /// The runs of one candidate plant: every scene the observations need, on every seed.
+#[derive(Clone)]
 pub struct Sims {
     /// The (scene, trajectory seed) pairs run, in order.
     needed: Vec<(usize, Option<u64>)>,
@@ -94,6 +95,14 @@ impl Sims {
     /// How many seeds were run.
     pub fn seeds(&self) -> usize {
         self.runs.len()
+    }
+
+    /// The runs of the first `n` seeds alone: what [`simulate`] on `n` seeds gives.
+    pub fn first_seeds(&self, n: usize) -> Sims {
+        Sims {
+            runs: self.runs[..n.min(self.runs.len())].to_vec(),
+            ..self.clone()
+        }
     }
 
     /// Target `t` of `cal` as measured on every seed.

@@ -93,6 +93,10 @@ pub struct Report {
     pub description: String,
     /// The search: `swarm` or `cmaes`.
     pub method: super::file::Method,
+    /// The cheaper twin the search judged its candidates on (`[optimiser.search_twin]`); the
+    /// rest of the report is on the scenes' own.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub search_twin: Option<super::file::SearchTwin>,
     /// The seed of the search.
     pub seed: u64,
     /// The values came from the search (false: re-measured at given values, no search).
@@ -328,6 +332,7 @@ impl Report {
             calibration: cal.path.display().to_string(),
             description: cal.description.clone(),
             method: cal.method,
+            search_twin: cal.search_twin.filter(|_| fit.searched),
             seed: fit.seed,
             searched: fit.searched,
             evaluations: fit.evaluations,
@@ -415,6 +420,17 @@ impl Report {
                 self.skipped_runs,
                 self.objective
             );
+            if let Some(t) = self.search_twin {
+                let _ = writeln!(
+                    s,
+                    "The search judged its candidates on a cheaper twin (physics step {} ms, {} \
+                     solver iteration{}); the fit's objective and everything below are on the \
+                     scenes' own twin.\n",
+                    t.dt_s * 1e3,
+                    t.solver_iterations,
+                    if t.solver_iterations == 1 { "" } else { "s" }
+                );
+            }
             self.write_noise(&mut s);
         } else {
             let _ = writeln!(
@@ -496,12 +512,12 @@ impl Report {
              the fit's own runs as pseudo-rigs: the *threshold*; method in \
              `crates/calibrate/src/interval.rs`). *Pinned* means that interval is narrower \
              than {:.0} % of the bounds: only then does the data decide the value. The \
-             sensitivity steps each parameter ±{:.0} % of its range from the fit: *rise* is the \
-             smaller increase of the objective.\n",
+             sensitivity reads the same profile at its nearest values either side of the fit: \
+             *rise* is the smaller increase of the objective there, *curvature* its second \
+             difference per (share of the bounds)².\n",
             super::interval::GRID,
             self.interval_seeds,
             super::interval::PINNED_WIDTH * 100.0,
-            super::PROFILE_STEP * 100.0,
         );
         let _ = writeln!(
             s,

@@ -95,6 +95,14 @@ pub fn run(path: &Path, options: Options<'_>, base: &[Override]) -> Result<(), F
     let quiet_bar = !std::io::stderr().is_terminal();
     let step = (planned / 20).max(1);
     let last_line = std::sync::atomic::AtomicUsize::new(0);
+    // A time to finish from the rate of each phase: the search's evaluations (on a cheaper
+    // twin, `search_cost_share` of an assessment's) until the assessment has its own rate.
+    let search_planned = match at {
+        Some(_) => 0,
+        None => calibrate::search_evaluations(&cal),
+    };
+    let share = calibrate::search_cost_share(&cal);
+    let assessment_began: std::sync::Mutex<Option<(usize, f64)>> = std::sync::Mutex::new(None);
     let progress = |p: Progress| {
         let phase = if p.generation > 0 {
             format!("generation {}", p.generation)
@@ -110,9 +118,22 @@ pub fn run(path: &Path, options: Options<'_>, base: &[Override]) -> Result<(), F
         if quiet_bar && (p.generation > 0 || p.evaluations >= last + step) {
             last_line.store(p.evaluations, std::sync::atomic::Ordering::Relaxed);
             let s = started.elapsed().as_secs_f64();
-            // The rate of the evaluations run here, not of those read back from the journal.
-            let run_here = p.evaluations.saturating_sub(p.resumed).max(1);
-            let eta = s / run_here as f64 * p.planned.saturating_sub(p.evaluations) as f64;
+            let left = p.planned.saturating_sub(p.evaluations) as f64;
+            let eta = if p.generation > 0 {
+                // The rate of the evaluations run here, not of those read back from the journal.
+                let rate = s / p.evaluations.saturating_sub(p.resumed).max(1) as f64;
+                let search_left = search_planned.saturating_sub(p.evaluations) as f64;
+                rate * (search_left + (left - search_left) / share)
+            } else {
+                let mut began = assessment_began.lock().unwrap_or_else(|e| e.into_inner());
+                let (e0, s0) = *began.get_or_insert((p.evaluations, s));
+                let done = p.evaluations.saturating_sub(e0);
+                if done == 0 {
+                    s / p.evaluations.saturating_sub(p.resumed).max(1) as f64 / share * left
+                } else {
+                    (s - s0) / done as f64 * left
+                }
+            };
             eprintln!(
                 "calibrate: {phase}, {}/{} evaluations ({} decided early, {} runs skipped), \
                  best objective {:.4}, {s:.0} s, eta {eta:.0} s",

@@ -259,13 +259,13 @@ fn a_small_fit_writes_a_plant_file_the_other_commands_accept() {
             "{file} differs between two runs with the same seed"
         );
     }
-    // 2 particles × (1 + 1) iterations + the best point again + a profile of up to 2 × 2
-    // (a parameter at a bound is profiled on one side) + the intervals' coarse grid per
-    // parameter, and some of its fine values, and the fit.
+    // 2 particles × (1 + 1) iterations + the best point again + the intervals' coarse grid
+    // per parameter, and some of its fine values, and the fit (the sensitivity reads that
+    // profile).
     let evaluations = a["evaluations"].as_u64().unwrap();
     let (coarse, grid) = interval_grid();
-    let least = 4 + 1 + 2 + 2 * coarse + 1;
-    let most = 4 + 1 + 4 + 2 * grid + 1;
+    let least = 4 + 1 + 2 * coarse + 1;
+    let most = 4 + 1 + 2 * grid + 1;
     assert!(
         (least..=most).contains(&evaluations),
         "{evaluations} evaluations"

@@ -136,12 +136,22 @@ pub fn keys(schema: &Value) -> Vec<KeyDoc> {
     out
 }
 
-/// `node` with `$ref` (also inside a one-element `allOf`) replaced by its definition, and
-/// the node's own description kept.
+/// `node` with `$ref` (also inside a one-element `allOf`, or beside `null` in an `anyOf`: an
+/// optional table) replaced by its definition, and the node's own description kept.
 fn resolve<'a>(root: &'a Value, node: &'a Value) -> &'a Value {
+    let optional = || {
+        let any = node.get("anyOf")?.as_array()?;
+        let null = |v: &Value| v.get("type").and_then(Value::as_str) == Some("null");
+        match any.as_slice() {
+            [a, b] if null(b) => a.get("$ref"),
+            [a, b] if null(a) => b.get("$ref"),
+            _ => None,
+        }
+    };
     let target = node
         .get("$ref")
         .or_else(|| node.get("allOf")?.as_array()?.first()?.get("$ref"))
+        .or_else(optional)
         .and_then(Value::as_str)
         .and_then(|r| r.strip_prefix("#/"))
         .and_then(|p| p.split('/').try_fold(root, |v, part| v.get(part)));
