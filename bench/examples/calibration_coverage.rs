@@ -8,13 +8,12 @@
 //! of the truth or has a wide interval (at least 20 % of the range).
 //!
 //! ```sh
-//! cargo run --release --example calibration_coverage -- [RIGS] [SEED] [SEARCH_DT_S [FINAL]]
+//! cargo run --release --example calibration_coverage -- [RIGS] [SEED] [SEARCH_DT_S]
 //! ```
 //!
 //! Default 20 rigs, seed 1, the search on the scenes' own twin; `SEARCH_DT_S` (e.g. 0.005)
 //! has the search judge its candidates on a cheaper twin of that physics step and one solver
-//! iteration (`[optimiser.search_twin]`), then `FINAL` generations (default 0) of CMA-ES on the
-//! scenes' own twin; the intervals are on the scenes' own.
+//! iteration (`[optimiser.search_twin]`), the intervals staying on the scenes' own.
 //!
 //! Prints one Markdown row per (rig, parameter) and the summary (`bench/README.md`).
 
@@ -37,13 +36,7 @@ fn main() {
     let search_twin = match args.get(2) {
         Some(dt) => {
             let dt: f64 = dt.parse().expect("SEARCH_DT_S: a physics step in seconds");
-            let last: u64 = args
-                .get(3)
-                .map_or(0, |g| g.parse().expect("FINAL: a number of generations"));
-            format!(
-                "[optimiser.search_twin]\ndt_s = {dt}\nsolver_iterations = 1\n\
-                 final_generations = {last}\n"
-            )
+            format!("[optimiser.search_twin]\ndt_s = {dt}\nsolver_iterations = 1\n")
         }
         None => String::new(),
     };

@@ -16,8 +16,6 @@
 //! [optimiser.search_twin]   # optional: a cheaper twin for the search alone (see `SearchTwin`)
 //! dt_s = 0.005
 //! solver_iterations = 1
-//! final_generations = 3     # then CMA-ES on the scenes' own twin (default 0)
-//! final_step = 0.05         # its first step (default 0.05)
 //!
 //! [[fit]]
 //! key = "plant.ball.viscous_rolling_s"   # a plant.* scene key; `name[i]` fits one component
@@ -183,20 +181,6 @@ pub struct SearchTwin {
     /// The search's Rapier solver iterations (`plant.physics.solver_iterations`).
     #[schemars(extend("x-unit" = "1", "minimum" = 1, "maximum" = 64))]
     pub solver_iterations: u32,
-    /// Generations of CMA-ES on the scenes' own twin after the search, from the plant the
-    /// cheaper twin's search ended at (that plant first): they correct what the cheaper twin
-    /// gets wrong near the optimum. Default 0: none, the search's plant is the fit.
-    #[serde(default)]
-    #[schemars(extend("x-unit" = "1", "maximum" = 100))]
-    pub final_generations: u64,
-    /// Those generations' first step, as a share of each parameter's bounds. Default 0.05.
-    #[serde(default = "default_final_step")]
-    #[schemars(extend("x-unit" = "1", "exclusiveMinimum" = 0, "maximum" = 1))]
-    pub final_step: f64,
-}
-
-fn default_final_step() -> f64 {
-    0.05
 }
 
 impl SearchTwin {
@@ -702,13 +686,6 @@ impl Calibration {
             });
         }
         if let Some(twin) = cal.search_twin {
-            if twin.final_generations > 100 || !(twin.final_step > 0.0 && twin.final_step <= 1.0) {
-                return Err(err(format!(
-                    "optimiser.search_twin: final_generations must be at most 100 and \
-                     final_step in (0, 1] (a share of each parameter's bounds), got {} and {}",
-                    twin.final_generations, twin.final_step
-                )));
-            }
             let search = cal.for_search();
             let period = cal.scenes[0].scene.control_period();
             let steps = period / twin.dt_s;

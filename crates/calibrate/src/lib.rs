@@ -142,26 +142,14 @@ pub fn planned_evaluations(cal: &Calibration) -> usize {
 }
 
 /// Objective evaluations the search makes at most: every generation's candidates, and for
-/// CMA-ES its first mean; then, after a search on a cheaper twin, its final generations on the
-/// scenes' own and their first mean.
+/// CMA-ES its first mean.
 pub fn search_evaluations(cal: &Calibration) -> usize {
-    cal.particles * (cal.iterations as usize + 1)
-        + usize::from(cal.method == Method::Cmaes)
-        + final_evaluations(cal)
-}
-
-/// Evaluations of the final generations on the scenes' own twin (`[optimiser.search_twin]`).
-fn final_evaluations(cal: &Calibration) -> usize {
-    match cal.search_twin {
-        Some(t) if t.final_generations > 0 => 1 + cal.particles * t.final_generations as usize,
-        _ => 0,
-    }
+    cal.particles * (cal.iterations as usize + 1) + usize::from(cal.method == Method::Cmaes)
 }
 
 /// What one evaluation of the search costs beside one of the assessment, for a time to
 /// finish: 1 on the scenes' own twin; on `[optimiser.search_twin]`, the ratio of their physics
-/// steps (a run's cost is its steps; the final generations on the scenes' own twin are
-/// counted at this share too, an underestimate where they are many).
+/// steps (a run's cost is its steps).
 pub fn search_cost_share(cal: &Calibration) -> f64 {
     match (cal.search_twin, cal.scenes.first()) {
         (Some(t), Some(s)) => (s.scene.plant.physics.dt_s / t.dt_s).min(1.0),
@@ -203,7 +191,7 @@ pub fn calibrate_until(
     let search_cal = cal.for_search();
     let problem = Problem::new(&search_cal, journal, planned, progress, stop);
     pool.install(|| {
-        let (values, best, problem) = search_then_finish(problem, cal, seed)?;
+        let (values, best, problem) = optimise::search(problem, seed)?;
         let searched = problem.evaluations.load(Ordering::Relaxed);
         let pruned = problem.pruned.load(Ordering::Relaxed);
         let skipped_runs = problem.skipped_runs.load(Ordering::Relaxed);
@@ -244,23 +232,9 @@ pub fn search(
         None,
     );
     pool.install(|| {
-        let (values, best, problem) = search_then_finish(problem, cal, seed)?;
+        let (values, best, problem) = optimise::search(problem, seed)?;
         Ok((values, best, problem.evaluations.load(Ordering::Relaxed)))
     })
-}
-
-/// The file's search (on its search twin, if it names one), then that twin's final
-/// generations on the scenes' own twin of `cal`, if any.
-fn search_then_finish<'a>(
-    problem: Problem<'a>,
-    cal: &'a Calibration,
-    seed: u64,
-) -> Result<(Vec<f64>, f64, Problem<'a>), String> {
-    let (values, best, problem) = optimise::search(problem, seed)?;
-    if final_evaluations(cal) == 0 {
-        return Ok((values, best, problem));
-    }
-    optimise::finish_on_own_twin(problem, cal, &values, seed)
 }
 
 /// The assessment's [`Tick`]: counts each evaluation on the progress bar after where the

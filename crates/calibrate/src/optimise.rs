@@ -204,46 +204,6 @@ pub(super) fn search(
     }
 }
 
-/// The search's last generations on the scenes' own twin `own` (`[optimiser.search_twin]`'s
-/// `final_generations`): CMA-ES from the plant `values` that the cheaper twin's search ended
-/// at, with a first step of `final_step` of each range. Returns the best plant evaluated on
-/// `own` (`values` among them, evaluated first) and its objective.
-pub(super) fn finish_on_own_twin<'a>(
-    problem: Problem<'a>,
-    own: &'a Calibration,
-    values: &[f64],
-    seed: u64,
-) -> Result<(Vec<f64>, f64, Problem<'a>), String> {
-    let Some(twin) = own.search_twin else {
-        return Err("no search twin to finish after".into());
-    };
-    let problem = Problem {
-        cal: own,
-        ..problem
-    };
-    // The progress's best from here on is the scenes' own twin's.
-    *problem
-        .best
-        .lock()
-        .map_err(|_| "the search's lock is poisoned")? = f64::INFINITY;
-    let mean: Vec<f64> = own
-        .fit
-        .iter()
-        .zip(values)
-        .map(|(f, v)| ((v - f.min) / f.range()).clamp(0.0, 1.0))
-        .collect();
-    let (unit, cost) = minimise_on_unit_cube(
-        &mean,
-        twin.final_step,
-        own.particles,
-        twin.final_generations as usize,
-        seed,
-        own.weights,
-        |units, bound| problem.generation(units, bound),
-    )?;
-    Ok((problem.values(&unit), cost, problem))
-}
-
 /// A point of CMA-ES's unbounded space on the unit cube: reflected at its faces (a periodic
 /// triangle wave), so that a step across a bound comes back inside as far as it went beyond.
 /// Unlike clipping, no candidates pile up on a face, and unlike a penalty, none are wasted.

@@ -110,35 +110,3 @@ fn a_search_twin_the_scenes_cannot_run_is_refused_in_one_line() {
         assert!(!e.contains('\n'), "{e}");
     }
 }
-
-#[test]
-fn the_final_generations_on_the_scenes_own_twin_never_end_worse_than_the_search() {
-    let quiet = |_: calibrate::Progress| {};
-    let cheap = calibration(SEARCH_TWIN, &[]);
-    let finished = calibration(
-        &format!("{SEARCH_TWIN}final_generations = 2\nfinal_step = 0.05\n"),
-        &[],
-    );
-    let own = calibration("", &[]);
-    let (cheap_at, _, cheap_evaluations) = calibrate::search(&cheap, 5, Some(2), &quiet).unwrap();
-    let (at, value, evaluations) = calibrate::search(&finished, 5, Some(2), &quiet).unwrap();
-    // The same search, then the cheaper twin's plant and two generations of 4 on the own twin.
-    assert_eq!(evaluations, cheap_evaluations + 1 + 2 * 4);
-    assert_eq!(
-        evaluations,
-        calibrate::search_evaluations(&finished),
-        "as planned"
-    );
-    // What it returns is an own-twin value, no worse than the cheaper twin's plant there.
-    let on_own = |x: &[f64]| objective::evaluate(&own, x).unwrap().objective;
-    assert_eq!(value.to_bits(), on_own(&at).to_bits());
-    assert!(
-        value <= on_own(&cheap_at),
-        "{value} > {}",
-        on_own(&cheap_at)
-    );
-    // And the fit's report is at that plant.
-    let fit = calibrate::calibrate(&finished, 5, Some(2), &quiet).unwrap();
-    assert_eq!(bits(&fit.values), bits(&at));
-    assert_eq!(fit.objective.to_bits(), value.to_bits());
-}
