@@ -3,11 +3,11 @@
 //!
 //! For parameter i, J(v) is measured across its bounds on a grid of [`GRID`] values and at the
 //! fit (the other parameters at the fit), each on the same K seeds ([`seeds`]). The grid is
-//! run coarse first (every other value, both bounds among them); its fine values are run only
-//! between two neighbours of the profile that the threshold judges differently, one accepted
-//! and one rejected, since only there can a finer step move an end of the interval. A
-//! profile that is flat across the bounds (a parameter the data leaves open) so costs 7
-//! values, not 13. Where the rise
+//! run coarse first, in [`LEVELS`]: values a third of the bounds apart (both bounds among
+//! them), then a sixth, then a twelfth, each finer level only between two neighbours of the
+//! profile that the threshold judges differently, one accepted and one rejected, since only
+//! there can a finer step move an end of the interval. A profile that is flat across the
+//! bounds (a parameter the data leaves open) so costs 4 values, not 13. Where the rise
 //! J(v) − min J stays within what noise alone gives, v is as plausible as the fit. The minimum
 //! is over every candidate evaluated (every parameter's grid and the fit), as the fit is the
 //! best plant in all the parameters at once.
@@ -66,6 +66,11 @@ pub const LEVEL: f64 = 0.9;
 /// narrower than [`PINNED_WIDTH`].
 pub const GRID: usize = 13;
 
+/// The profile's levels, as steps on the grid: values a third of the bounds apart first (both
+/// bounds among them), then a sixth and a twelfth apart, each only where the level before
+/// changes its verdict.
+pub const LEVELS: [usize; 3] = [4, 2, 1];
+
 /// Fewest panel-noise seeds the intervals use: pseudo-rigs need other seeds to be scored on.
 pub const MIN_SEEDS: usize = 4;
 
@@ -78,8 +83,8 @@ pub fn seeds(cal: &Calibration) -> usize {
 }
 
 /// Candidate plants the intervals evaluate at most (each on [`seeds`] seeds): the grid of
-/// every parameter and the fit. The coarse grid is always run; the fine values only where
-/// the coarse profile changes its verdict.
+/// every parameter and the fit. The coarsest level is always run; the finer ones only where
+/// the profile changes its verdict.
 pub fn planned_evaluations(cal: &Calibration) -> usize {
     GRID * cal.fit.len() + 1
 }
@@ -219,10 +224,6 @@ pub fn intervals(
         Ok(s)
     };
     let at_fit_scores = scored(values)?;
-    // The coarse grid first: every other value of the profile's grid, both bounds among them.
-    let mut points: Vec<(usize, usize)> = (0..cal.fit.len())
-        .flat_map(|i| (0..GRID).step_by(2).map(move |g| (i, g)))
-        .collect();
     let profile_runs = |points: &[(usize, usize)]| -> Result<Vec<IntervalScores>, String> {
         points
             .par_iter()
@@ -233,31 +234,38 @@ pub fn intervals(
             })
             .collect()
     };
-    let mut grid = profile_runs(&points)?;
-    // Then the fine grid's values between neighbours that the coarse profile judges
-    // differently (one accepted, one rejected): only there does the finer step move an end.
-    let first = judge(&grid, &at_fit_scores, k);
-    let refine: Vec<(usize, usize)> = (0..cal.fit.len())
-        .flat_map(|i| {
-            let profile = profile_of(i, &points, values[i], grid_value, grid.len());
-            let accepted = |c: usize| first.rig[c] - first.min <= first.threshold;
-            profile
-                .windows(2)
-                .filter(|w| accepted(w[0].1) != accepted(w[1].1))
-                .flat_map(|w| {
-                    (1..GRID)
-                        .step_by(2)
-                        .filter(move |&g| {
-                            let v = grid_value(i, g);
-                            w[0].0 < v && v < w[1].0
-                        })
-                        .map(move |g| (i, g))
-                })
-                .collect::<Vec<_>>()
-        })
+    // The coarsest level first (a third of the bounds apart), then at each finer level the grid
+    // values between neighbours of the profile that the threshold judges differently (one
+    // accepted, one rejected): only there does a finer step move an end.
+    let mut points: Vec<(usize, usize)> = (0..cal.fit.len())
+        .flat_map(|i| (0..GRID).step_by(LEVELS[0]).map(move |g| (i, g)))
         .collect();
-    grid.extend(profile_runs(&refine)?);
-    points.extend(refine);
+    let mut grid = profile_runs(&points)?;
+    for &step in &LEVELS[1..] {
+        let now = judge(&grid, &at_fit_scores, k);
+        let accepted = |c: usize| now.rig[c] - now.min <= now.threshold;
+        let refine: Vec<(usize, usize)> = (0..cal.fit.len())
+            .flat_map(|i| {
+                let profile = profile_of(i, &points, values[i], grid_value, grid.len());
+                let done = &points;
+                profile
+                    .windows(2)
+                    .filter(|w| accepted(w[0].1) != accepted(w[1].1))
+                    .flat_map(|w| {
+                        (0..GRID)
+                            .step_by(step)
+                            .filter(move |&g| {
+                                let v = grid_value(i, g);
+                                w[0].0 < v && v < w[1].0 && !done.contains(&(i, g))
+                            })
+                            .map(move |g| (i, g))
+                    })
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        grid.extend(profile_runs(&refine)?);
+        points.extend(refine);
+    }
     let Judged {
         rig,
         min,

@@ -1,8 +1,9 @@
 //! Calibration: fit one plant to what a rig showed. A calibration file ([`mod@file`]) names plant
 //! keys with physical bounds and the observations — metric targets ([`metric`]) and recorded
 //! trajectories ([`trajectory`]); the objective ([`objective`]) runs every scene on the same
-//! plant; a particle swarm or CMA-ES (`optimise`) searches the bounds; a profile around the best
-//! point shows which parameters the data pins down ([`Sensitivity`]); [`interval`] gives each
+//! plant; a particle swarm or CMA-ES (`optimise`) searches the bounds, on a cheaper twin when the
+//! file names one ([`SearchTwin`]); a profile around the best point, on the scenes' own twin,
+//! shows which parameters the data pins down ([`Sensitivity`]); [`interval`] gives each
 //! a 90 % interval and the plausible plants, on which [`predict`] runs the scenes not yet run
 //! on the rig; [`report`] writes the fitted plant as a scene fragment and the report. [`schema`]
 //! lists every kind of file ballplate reads, with its JSON Schema.

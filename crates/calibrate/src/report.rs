@@ -506,8 +506,8 @@ impl Report {
         let _ = writeln!(
             s,
             "*90 % interval*: the values whose objective, profiled on a grid of {} values \
-             across the bounds (every other one, and the rest where the verdict changes; the \
-             others at the fit, {} noise seeds each), rises above its minimum by no \
+             across the bounds (a third of the bounds apart, then finer where the verdict \
+             changes; the others at the fit, {} noise seeds each), rises above its minimum by no \
              more than the rise that the rig's noise alone gives at the truth (estimated with \
              the fit's own runs as pseudo-rigs: the *threshold*; method in \
              `crates/calibrate/src/interval.rs`). *Pinned* means that interval is narrower \

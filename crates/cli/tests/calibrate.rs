@@ -44,11 +44,12 @@ fn calibrate_json(cal: &str, out: &Path, seed: &str) -> serde_json::Value {
     serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
 }
 
-/// The intervals' profile of one parameter: its coarse grid (every other value) and its whole
-/// grid.
+/// The intervals' profile of one parameter: its coarsest level (a third of the bounds apart)
+/// and its whole grid.
 fn interval_grid() -> (u64, u64) {
     let grid = ballplate_calibrate::interval::GRID as u64;
-    (grid.div_ceil(2), grid)
+    let coarsest = ballplate_calibrate::interval::LEVELS[0] as u64;
+    (grid.div_ceil(coarsest), grid)
 }
 
 const FIT: &str = "[[fit]]\nkey = \"plant.ball.viscous_rolling_s\"\nmin = 0.0\nmax = 1.0\n";
@@ -259,8 +260,8 @@ fn a_small_fit_writes_a_plant_file_the_other_commands_accept() {
             "{file} differs between two runs with the same seed"
         );
     }
-    // 2 particles × (1 + 1) iterations + the best point again + the intervals' coarse grid
-    // per parameter, and some of its fine values, and the fit (the sensitivity reads that
+    // 2 particles × (1 + 1) iterations + the best point again + the intervals' coarsest level
+    // per parameter, and some of its finer values, and the fit (the sensitivity reads that
     // profile).
     let evaluations = a["evaluations"].as_u64().unwrap();
     let (coarse, grid) = interval_grid();
