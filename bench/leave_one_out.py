@@ -23,8 +23,9 @@ Table 3 -> Table 4 hold-out of `bench/model_selection.py`).
         prediction at each fit, the Brier score of those flags by the predicted shares, and the
         mean |log(twin / paper)| of their ISE per axis
 
-A calibration takes 15-25 minutes on two idle cores, most of it the interval profile, so one
-model's nine take a few hours; `bench/examples/leave_one_out.rs` fits the same files without the
+A calibration took 15-25 minutes on two idle cores, most of it the interval profile (about 7
+with a model's [optimiser.search_twin], which `write` carries over), so one model's nine take
+one to a few hours; `bench/examples/leave_one_out.rs` fits the same files without the
 profile (a point prediction, about 2 minutes each with --start) and `points` scores those.
 """
 
