@@ -130,7 +130,7 @@ def report(paths: list[str]) -> None:
                 ise.append(abs(math.log((t["measured"] + 1) / (t["observed"] + 1))))
     if not flags:
         raise SystemExit("no held-out settling flag in these reports")
-    print("| fits | held-out flags right (point) | Brier of the flags (shares) | ISE |log error| (cells) |")
+    print("| fits | held-out flags right (point) | Brier of the flags (shares) | ISE \\|log error\\| (cells) |")
     print("|---|---|---|---|")
     print(f"| {len(paths)} | {sum(ok for ok, _ in flags)} of {len(flags)} | "
           f"{statistics.mean(b for _, b in flags):.3f} | "
