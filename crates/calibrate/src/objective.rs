@@ -100,8 +100,10 @@ impl Sims {
     /// The runs of the first `n` seeds alone: what [`simulate`] on `n` seeds gives.
     pub fn first_seeds(&self, n: usize) -> Sims {
         Sims {
+            needed: self.needed.clone(),
+            half: self.half.clone(),
             runs: self.runs[..n.min(self.runs.len())].to_vec(),
-            ..self.clone()
+            first: self.first.clone(),
         }
     }
 
