@@ -171,7 +171,10 @@ impl Default for RawOptimiser {
 /// is then assessed on the scenes' own twin: the fit's objective, the profile, the intervals,
 /// the predictions and the suggestions. It changes which plant the search ends at (within what
 /// `bench/README.md`, "A cheaper twin for the search", measured), never what the report
-/// computes at that plant.
+/// computes at that plant. Validated for fits to metric targets (the paper fit); a fit to
+/// `[[trajectory]]` logs, which decide parameters more finely, left the scenes' own twin's
+/// intervals on a synthetic case with every step tried (2.5, 5 and 10 ms), and `calibrate`
+/// warns of it.
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize, JsonSchema, serde::Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct SearchTwin {

@@ -78,6 +78,14 @@ pub fn run(path: &Path, options: Options<'_>, base: &[Override]) -> Result<(), F
         );
     }
 
+    if at.is_none() && cal.search_twin.is_some() && !cal.trajectories.is_empty() {
+        eprintln!(
+            "calibrate: warning: {}: [optimiser.search_twin] is not validated for fits to \
+             [[trajectory]] logs: it can move the fit outside what the scenes' own twin finds \
+             (bench/README.md, \"A cheaper twin for the search\")",
+            path.display()
+        );
+    }
     let planned = match at {
         Some(_) => calibrate::assessment_evaluations(&cal),
         None => calibrate::planned_evaluations(&cal),

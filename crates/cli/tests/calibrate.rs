@@ -571,3 +571,38 @@ fn cmaes_fits_within_its_generations_and_repeats_itself() {
     };
     assert!(report.contains(verdict), "{verdict} not in {report}");
 }
+
+#[test]
+fn a_search_twin_on_a_trajectory_fit_is_warned_of() {
+    let d = scratch("twin-warning");
+    write(&d, "scene.toml", SCENE);
+    let csv = d.join("rig.csv");
+    let made = ballplate(&[
+        "run",
+        d.join("scene.toml").to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(
+        made.status.success(),
+        "{}",
+        String::from_utf8_lossy(&made.stderr)
+    );
+    let twin = "[optimiser.search_twin]\ndt_s = 0.005\nsolver_iterations = 1\n";
+    let trajectory = "[[trajectory]]\nscene = \"scene.toml\"\ncsv = \"rig.csv\"\n";
+    let warned = |name: &str, optimiser: &str, obs: &str| -> bool {
+        let cal = write(
+            &d,
+            name,
+            &format!("[optimiser]\nparticles = 2\niterations = 1\n{optimiser}\n{FIT}\n{obs}\n"),
+        );
+        let out = d.join(name.replace(".toml", ""));
+        let o = ballplate(&["calibrate", &cal, "--out", out.to_str().unwrap(), "--json"]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stderr).contains("search_twin] is not validated")
+    };
+    // Only the combination the twin is not validated for: trajectories searched on it.
+    assert!(warned("both.toml", twin, trajectory));
+    assert!(!warned("no_twin.toml", "", trajectory));
+    assert!(!warned("targets.toml", twin, TARGET));
+}
